@@ -1,0 +1,207 @@
+"""Linear analysis of the passive quarter car: modes and transmissibility."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import control
+import numpy as np
+
+from .params import QuarterCarParams
+from .plant import OUTPUT_NAMES, _resolve_params, check_signal_names, passive_statespace
+
+__all__ = [
+    "Mode",
+    "passive_modes",
+    "undamped_natural_frequencies",
+    "transmissibility",
+    "plot_transmissibility",
+    "DEFAULT_TRANSMISSIBILITY_OUTPUTS",
+]
+
+#: Outputs of :func:`transmissibility` by default.
+DEFAULT_TRANSMISSIBILITY_OUTPUTS = ("x_p", "x_s", "x_us", "a_p")
+
+_MASSES = ("seat", "sprung", "unsprung")
+
+
+@dataclass(frozen=True)
+class Mode:
+    """One vibration mode of the passive car.
+
+    Attributes
+    ----------
+    natural_frequency : float
+        Natural frequency ``|lambda| / (2 pi)`` (Hz).
+    damped_frequency : float
+        Damped frequency ``Im(lambda) / (2 pi)`` (Hz).
+    damping_ratio : float
+        Damping ratio ``-Re(lambda) / |lambda|``.
+    dominant_mass : str
+        ``"seat"``, ``"sprung"`` or ``"unsprung"``: the mass that holds the
+        largest share of the mode's kinetic energy.
+    shape : numpy.ndarray
+        Displacement amplitudes of seat, body and wheel, normalised to a
+        largest amplitude of 1.
+    energy_fractions : numpy.ndarray
+        Shares of the modal kinetic energy ``m_i |phi_i|^2`` held by seat,
+        body and wheel (they sum to 1).
+    eigenvalue : complex
+        The eigenvalue with positive imaginary part.
+    """
+
+    natural_frequency: float
+    damped_frequency: float
+    damping_ratio: float
+    dominant_mass: str
+    shape: np.ndarray
+    energy_fractions: np.ndarray
+    eigenvalue: complex
+
+
+def passive_modes(params=None):
+    """Vibration modes of the passive car (``F_MR = 0``), lowest first.
+
+    Parameters
+    ----------
+    params : QuarterCarParams or dict, optional
+        Plant parameters; the paper's values by default.
+
+    Returns
+    -------
+    list of Mode
+        One entry per oscillatory mode. An overdamped (real) mode is listed
+        with ``damped_frequency = 0`` and ``damping_ratio = 1``.
+
+    Examples
+    --------
+    >>> import mrcontrol
+    >>> [round(m.natural_frequency, 3) for m in mrcontrol.passive_modes()]
+    [1.672, 4.861, 12.325]
+    """
+    p = _resolve_params(params)
+    masses = np.array([p.m_p, p.m_s, p.m_us])
+    sys = passive_statespace(p)
+    eigenvalues, vectors = np.linalg.eig(sys.A)
+    modes = []
+    for value, vector in zip(eigenvalues, vectors.T):
+        if value.imag < 0 or (value.imag == 0 and any(
+                np.isclose(value, m.eigenvalue) for m in modes)):
+            continue
+        displacement = np.abs(vector[:3])
+        shape = displacement / displacement.max()
+        energy = masses * shape**2
+        energy = energy / energy.sum()
+        wn = abs(value)
+        modes.append(Mode(
+            natural_frequency=wn / (2 * np.pi),
+            damped_frequency=value.imag / (2 * np.pi),
+            damping_ratio=float(-value.real / wn) if value.imag else 1.0,
+            dominant_mass=_MASSES[int(np.argmax(energy))],
+            shape=shape,
+            energy_fractions=energy,
+            eigenvalue=complex(value),
+        ))
+    return sorted(modes, key=lambda m: m.natural_frequency)
+
+
+def undamped_natural_frequencies(params=None):
+    """Natural frequencies (Hz) of the car with all damping removed.
+
+    Parameters
+    ----------
+    params : QuarterCarParams or dict, optional
+        Plant parameters; the paper's values by default.
+
+    Returns
+    -------
+    numpy.ndarray, shape (3,)
+        Frequencies in ascending order.
+    """
+    p = _resolve_params(params)
+    undamped = QuarterCarParams(**{**p.as_dict(), "c_p": 1e-300, "c_s": 1e-300})
+    sys = passive_statespace(undamped)
+    stiffness_over_mass = -sys.A[3:, :3]
+    return np.sort(np.sqrt(np.linalg.eigvals(stiffness_over_mass).real)) / (2 * np.pi)
+
+
+def transmissibility(params=None, outputs=DEFAULT_TRANSMISSIBILITY_OUTPUTS, omega=None):
+    """Frequency response of the passive car from the road ``x_r``.
+
+    Parameters
+    ----------
+    params : QuarterCarParams or dict, optional
+        Plant parameters; the paper's values by default.
+    outputs : sequence of str, optional
+        Plant outputs (see :data:`mrcontrol.OUTPUT_NAMES`); by default seat,
+        body and wheel displacement and seat acceleration. Displacement
+        ratios are dimensionless, an acceleration ratio is in 1/s^2.
+    omega : array_like, optional
+        Angular frequencies (rad/s); 0.1-100 Hz, 2000 points by default.
+
+    Returns
+    -------
+    control.FrequencyResponseData
+        Input ``x_r``, the requested outputs by name.
+
+    Raises
+    ------
+    ValueError
+        If an output name is unknown or ``omega`` is not positive and finite.
+
+    Examples
+    --------
+    >>> import numpy as np, mrcontrol
+    >>> frd = mrcontrol.transmissibility(outputs=["x_p"])
+    >>> round(float(np.abs(frd.complex).max()), 1)
+    8.8
+    """
+    outputs = check_signal_names(outputs, OUTPUT_NAMES, "outputs")
+    if omega is None:
+        omega = 2 * np.pi * np.logspace(-1, 2, 2000)
+    omega = np.asarray(omega, dtype=float)
+    if omega.ndim != 1 or omega.size == 0 or not np.all(np.isfinite(omega)) \
+            or np.any(omega <= 0):
+        raise ValueError("omega must be a 1-D array of finite frequencies > 0 (rad/s)")
+    sys = passive_statespace(params)
+    sub = sys[outputs, ["x_r"]]
+    response = control.frequency_response(sub, omega)
+    return control.FrequencyResponseData(
+        response.complex.reshape(len(outputs), 1, omega.size), omega,
+        inputs=["x_r"], outputs=outputs, name="transmissibility")
+
+
+def plot_transmissibility(data=None, *, ax=None, title=None, **kwargs):
+    """Bode magnitude of a transmissibility in Hz and dB.
+
+    A thin layer over :func:`control.bode_plot` with ``Hz=True``,
+    ``dB=True``, no phase and all outputs overlaid, so that the usual
+    python-control options (``ax``, ``label``, ``title``...) apply.
+
+    Parameters
+    ----------
+    data : control.FrequencyResponseData, optional
+        Result of :func:`transmissibility`; computed with the defaults if
+        omitted.
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw in.
+    title : str, optional
+        Figure title; ``"Transmissibility from x_r"`` by default.
+    **kwargs
+        Passed to :func:`control.bode_plot`.
+
+    Returns
+    -------
+    control.ControlPlot
+    """
+    if data is None:
+        data = transmissibility()
+    if not isinstance(data, control.FrequencyResponseData):
+        raise TypeError(
+            f"data must be a control.FrequencyResponseData, got {type(data).__name__}")
+    kwargs.setdefault("Hz", True)
+    kwargs.setdefault("dB", True)
+    kwargs.setdefault("plot_phase", False)
+    kwargs.setdefault("overlay_outputs", True)
+    return control.bode_plot(
+        data, ax=ax, title=title or "Transmissibility from x_r", **kwargs)

@@ -1,0 +1,284 @@
+"""Performance metrics of time responses and tables that compare them.
+
+The paper's comparison (its Table 3) is the RMS value of four signals over
+the whole simulated window, and the relative change against the passive
+car::
+
+    improvement (%) = (controlled - baseline) / |baseline| * 100
+
+which is negative when the controlled car is better (smaller RMS), as the
+paper prints it.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import control
+import numpy as np
+
+__all__ = [
+    "PAPER_METRICS",
+    "rms",
+    "peak",
+    "signal",
+    "improvement_percent",
+    "PerformanceTable",
+]
+
+#: The paper's Table 3 metrics: key -> (plant output, row label).
+PAPER_METRICS = {
+    "seat_acceleration": ("a_p", "seat acceleration x_p'' (m/s^2)"),
+    "sprung_acceleration": ("a_s", "sprung acceleration x_s'' (m/s^2)"),
+    "seat_displacement": ("x_p", "seat displacement x_p (m)"),
+    "seat_travel": ("seat_travel", "seat travel x_p - x_s (m)"),
+}
+
+
+def signal(data, name=None):
+    """Return the time vector and the samples of one signal.
+
+    Parameters
+    ----------
+    data : control.TimeResponseData or array_like
+        A response (then ``name`` picks an output, or a state or input if no
+        output has that name), or the samples themselves.
+    name : str, optional
+        Signal name; required for a response with several outputs.
+
+    Returns
+    -------
+    time : numpy.ndarray or None
+        Sample times, or ``None`` for plain samples.
+    values : numpy.ndarray
+        The samples.
+
+    Raises
+    ------
+    ValueError
+        If the name is unknown (the message lists the available signals) or
+        the samples are empty or not finite.
+    """
+    if isinstance(data, control.TimeResponseData):
+        groups = [("outputs", data.output_labels), ("states", data.state_labels),
+                  ("inputs", data.input_labels)]
+        if name is None:
+            if data.noutputs != 1:
+                raise ValueError(
+                    "name is required for a response with several outputs; "
+                    f"outputs are {', '.join(data.output_labels)}")
+            name = data.output_labels[0]
+        for attribute, labels in groups:
+            if labels and name in labels:
+                values = np.atleast_2d(getattr(data, attribute))[labels.index(name)]
+                time = np.asarray(data.time, dtype=float)
+                break
+        else:
+            available = [label for _, labels in groups for label in (labels or [])]
+            raise ValueError(
+                f"name: unknown signal {name!r}; available signals are "
+                f"{', '.join(available)}")
+    else:
+        time, values = None, data
+    values = np.asarray(values, dtype=float).ravel()
+    if values.size == 0:
+        raise ValueError("the signal has no samples")
+    if not np.all(np.isfinite(values)):
+        raise ValueError(f"signal {name or ''!r} has non-finite samples")
+    return time, values
+
+
+def _window(time, values, t_range):
+    if t_range is None:
+        return time, values
+    if time is None:
+        raise ValueError("t_range needs a time response, not plain samples")
+    start, end = (float(v) for v in t_range)
+    if not (math.isfinite(start) and math.isfinite(end) and start < end):
+        raise ValueError(f"t_range must be (start, end) with start < end, got {t_range!r}")
+    keep = (time >= start) & (time <= end)
+    if not keep.any():
+        raise ValueError(f"t_range {t_range!r} holds no sample")
+    return time[keep], values[keep]
+
+
+def rms(data, name=None, *, t_range=None):
+    """Root-mean-square value of a signal.
+
+    For uniformly sampled signals (what :func:`mrcontrol.simulate` returns)
+    this is the RMS of the samples, as in the paper; for non-uniform
+    sampling it is the trapezoidal time average.
+
+    Parameters
+    ----------
+    data : control.TimeResponseData or array_like
+        A response or plain samples.
+    name : str, optional
+        Signal name in the response (e.g. ``"a_p"``).
+    t_range : (float, float), optional
+        Time window (s), inclusive; the whole response by default.
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> from mrcontrol import rms
+    >>> round(rms([3.0, -4.0]), 6)
+    3.535534
+    """
+    time, values = _window(*signal(data, name), t_range)
+    if time is None or values.size < 3:
+        return float(np.sqrt(np.mean(values**2)))
+    steps = np.diff(time)
+    if np.allclose(steps, steps[0], rtol=1e-9, atol=0):
+        return float(np.sqrt(np.mean(values**2)))
+    return float(np.sqrt(np.trapezoid(values**2, time) / (time[-1] - time[0])))
+
+
+def peak(data, name=None, *, t_range=None):
+    """Largest absolute value of a signal.
+
+    Parameters
+    ----------
+    data : control.TimeResponseData or array_like
+        A response or plain samples.
+    name : str, optional
+        Signal name in the response.
+    t_range : (float, float), optional
+        Time window (s), inclusive.
+
+    Returns
+    -------
+    float
+    """
+    _, values = _window(*signal(data, name), t_range)
+    return float(np.max(np.abs(values)))
+
+
+def improvement_percent(value, baseline):
+    """Relative change against a baseline, in percent (the paper's formula).
+
+    Parameters
+    ----------
+    value : float
+        Metric of the controlled system.
+    baseline : float
+        Metric of the baseline (non-zero).
+
+    Returns
+    -------
+    float
+        ``100 (value - baseline) / |baseline|``: negative is a reduction.
+
+    Raises
+    ------
+    ValueError
+        If ``baseline`` is zero or a value is not finite.
+
+    Examples
+    --------
+    >>> from mrcontrol import improvement_percent
+    >>> round(improvement_percent(2.8609, 4.0205), 2)
+    -28.84
+    """
+    value, baseline = float(value), float(baseline)
+    if not (math.isfinite(value) and math.isfinite(baseline)):
+        raise ValueError(f"value and baseline must be finite, got {value!r}, {baseline!r}")
+    if baseline == 0:
+        raise ValueError("baseline must be non-zero to compute a relative change")
+    return 100.0 * (value - baseline) / abs(baseline)
+
+
+class PerformanceTable:
+    """Metrics of several systems side by side, with changes against a baseline.
+
+    Parameters
+    ----------
+    values : dict
+        ``{column: {metric: value}}``; every column has the same metrics.
+    baseline : str, optional
+        Column the others are compared with; improvements are omitted if
+        ``None``.
+    labels : dict, optional
+        Row labels by metric key (the key itself by default).
+    title : str, optional
+        Printed above the table.
+
+    Examples
+    --------
+    >>> from mrcontrol import PerformanceTable
+    >>> table = PerformanceTable({"passive": {"a": 2.0}, "fuzzy": {"a": 1.5}},
+    ...                          baseline="passive")
+    >>> table.improvement("fuzzy")
+    {'a': -25.0}
+    """
+
+    def __init__(self, values, baseline=None, labels=None, title=None):
+        if not isinstance(values, dict) or not values:
+            raise ValueError("values must be a non-empty dict {column: {metric: value}}")
+        columns = list(values)
+        metrics = list(values[columns[0]])
+        for column in columns:
+            if list(values[column]) != metrics:
+                raise ValueError(
+                    f"column {column!r} has metrics {list(values[column])}, "
+                    f"expected {metrics}")
+        if baseline is not None and baseline not in values:
+            raise ValueError(
+                f"baseline {baseline!r} is not a column; columns are {', '.join(columns)}")
+        self.values = {c: {m: float(values[c][m]) for m in metrics} for c in columns}
+        self.columns = columns
+        self.metrics = metrics
+        self.baseline = baseline
+        self.labels = {m: (labels or {}).get(m, m) for m in metrics}
+        self.title = title
+
+    def improvement(self, column):
+        """Changes of ``column`` against the baseline, in percent, by metric."""
+        if self.baseline is None:
+            raise ValueError("the table has no baseline")
+        if column not in self.values:
+            raise ValueError(
+                f"unknown column {column!r}; columns are {', '.join(self.columns)}")
+        base = self.values[self.baseline]
+        return {m: improvement_percent(self.values[column][m], base[m]) for m in self.metrics}
+
+    def to_dict(self):
+        """Plain ``dict`` with ``values``, ``baseline`` and ``improvement_percent``."""
+        improvements = None
+        if self.baseline is not None:
+            improvements = {c: self.improvement(c) for c in self.columns if c != self.baseline}
+        return {"values": self.values, "baseline": self.baseline,
+                "improvement_percent": improvements}
+
+    def to_json(self, **kwargs):
+        """The table as JSON text (see :meth:`to_dict`)."""
+        return json.dumps(self.to_dict(), **kwargs)
+
+    def __str__(self):
+        others = [c for c in self.columns if c != self.baseline] if self.baseline else []
+        header = ["Parameter", *self.columns, *[f"{c} vs {self.baseline} (%)" for c in others]]
+        rows = []
+        for m in self.metrics:
+            cells = [self.labels[m], *[f"{self.values[c][m]:.4f}" for c in self.columns]]
+            cells += [f"{self.improvement(c)[m]:+.2f}" for c in others]
+            rows.append(cells)
+        widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header))]
+
+        def line(cells):
+            first = cells[0].ljust(widths[0])
+            return "  ".join([first, *(c.rjust(w) for c, w in zip(cells[1:], widths[1:]))])
+
+        text = [line(header), "  ".join("-" * w for w in widths), *map(line, rows)]
+        if self.title:
+            text.insert(0, self.title)
+        return "\n".join(text)
+
+    def __repr__(self):
+        return f"PerformanceTable(columns={self.columns}, baseline={self.baseline!r})"
+
+    def _repr_html_(self):
+        return "<pre>" + str(self).replace("&", "&amp;").replace("<", "&lt;") + "</pre>"

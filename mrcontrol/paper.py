@@ -1,0 +1,132 @@
+"""The source paper's scenario and its Table 3.
+
+The paper does not state its step. A step of 0.1 m at t = 0.5 s, simulated
+from rest for 4 s and sampled every 1 ms, reproduces the printed passive
+column to about four significant figures (see the docs, "Reproducing the
+paper"). The bump of its Fig. 5 is not specified either; :func:`paper_bump`
+is a documented choice, not a reproduction.
+"""
+
+from __future__ import annotations
+
+from .metrics import PAPER_METRICS, PerformanceTable, improvement_percent, rms
+from .plant import quarter_car
+from .roads import bump, step
+from .simulation import simulate
+
+__all__ = [
+    "PAPER_TABLE3",
+    "PAPER_DURATION",
+    "PAPER_DT",
+    "paper_step",
+    "paper_bump",
+    "paper_metrics",
+    "paper_table",
+    "paper_table_json",
+]
+
+#: Table 3 of the paper as printed (RMS in SI units, improvements in %).
+PAPER_TABLE3 = {
+    "passive": {"seat_acceleration": 4.0205, "sprung_acceleration": 3.6375,
+                "seat_displacement": 0.0998, "seat_travel": 0.0047},
+    "semi_active": {"seat_acceleration": 2.8609, "sprung_acceleration": 2.6248,
+                    "seat_displacement": 0.0949, "seat_travel": 0.0031},
+    "improvement_percent": {"seat_acceleration": -28.84, "sprung_acceleration": -27.84,
+                            "seat_displacement": -4.91, "seat_travel": -34.04},
+}
+
+#: Simulated time (s) and output sample period (s) of the paper's scenario.
+PAPER_DURATION = 4.0
+PAPER_DT = 1e-3
+
+
+def paper_step():
+    """The step road that reproduces the paper's Table 3: 0.1 m at t = 0.5 s.
+
+    Returns
+    -------
+    Road
+    """
+    return step(0.1, 0.5)
+
+
+def paper_bump():
+    """A haversine bump for the paper's Fig. 5 equivalent (our choice).
+
+    0.1 m high and 2 m long, crossed at 10 m/s from t = 0.5 s (0.2 s long);
+    the paper gives no figures for its bump.
+
+    Returns
+    -------
+    Road
+    """
+    return bump(height=0.1, length=2.0, speed=10.0, t0=0.5)
+
+
+def paper_metrics(response):
+    """The four RMS values of Table 3 from a response.
+
+    Parameters
+    ----------
+    response : control.TimeResponseData
+        A response with outputs ``a_p``, ``a_s``, ``x_p`` and
+        ``seat_travel`` (any plant or closed loop of mrcontrol).
+
+    Returns
+    -------
+    dict
+        Keys of :data:`mrcontrol.PAPER_METRICS`, RMS values in SI units.
+    """
+    return {key: rms(response, output) for key, (output, _) in PAPER_METRICS.items()}
+
+
+def paper_table(semi_active=None, params=None):
+    """Simulate the paper's step and tabulate its Table 3.
+
+    Parameters
+    ----------
+    semi_active : control.NonlinearIOSystem, optional
+        A closed loop with road input ``x_r`` for the "suspension controlled"
+        column; only the passive column if omitted.
+    params : QuarterCarParams, optional
+        Plant parameters of the passive car; the paper's by default.
+
+    Returns
+    -------
+    PerformanceTable
+        Columns ``"passive"`` (the baseline) and, if given,
+        ``"semi_active"``.
+    """
+    road = paper_step()
+    columns = {"passive": paper_metrics(
+        simulate(quarter_car(params), road, PAPER_DURATION, dt=PAPER_DT))}
+    if semi_active is not None:
+        columns["semi_active"] = paper_metrics(
+            simulate(semi_active, road, PAPER_DURATION, dt=PAPER_DT))
+    labels = {key: label for key, (_, label) in PAPER_METRICS.items()}
+    return PerformanceTable(
+        columns, baseline="passive", labels=labels,
+        title="Table 3: RMS on the paper's step (0.1 m at t = 0.5 s, 4 s)")
+
+
+def paper_table_json(table):
+    """The stable JSON layout of ``mrcontrol paper --json``.
+
+    Parameters
+    ----------
+    table : PerformanceTable
+        Result of :func:`paper_table`.
+
+    Returns
+    -------
+    dict
+        ``{"passive": {...}, "semi_active": {...} or None,
+        "improvement_percent": {...} or None}`` with the metric keys of
+        :data:`mrcontrol.PAPER_METRICS`.
+    """
+    passive = table.values["passive"]
+    semi = table.values.get("semi_active")
+    improvement = None
+    if semi is not None:
+        improvement = {k: improvement_percent(semi[k], passive[k]) for k in passive}
+    return {"passive": passive, "semi_active": semi, "improvement_percent": improvement}
