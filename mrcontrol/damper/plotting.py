@@ -1,0 +1,147 @@
+"""Hysteresis loops of damper models under harmonic motion, and their figures."""
+
+from collections import namedtuple
+
+import control as ct
+import numpy as np
+
+from ._checks import positive_scalar
+from .blocks import mr_damper
+from .boucwen import BOUC_WEN_SOLVER_SETTINGS, SpencerBoucWen
+
+__all__ = ["HysteresisLoop", "hysteresis_loop", "dissipated_energy", "plot_hysteresis"]
+
+#: One steady cycle of a harmonic test: time (s), displacement (m),
+#: velocity (m/s) and damper force (N), arrays of equal length.
+HysteresisLoop = namedtuple("HysteresisLoop", "time displacement velocity force")
+
+
+def _block_and_solver(model):
+    if isinstance(model, ct.NonlinearIOSystem):
+        block = model
+        stiff = "u" in block.state_labels  # the Bouc-Wen block
+    else:
+        block = mr_damper(model)
+        stiff = isinstance(model, SpencerBoucWen)
+    for s in ("v_rel", "i"):
+        if s not in block.input_labels:
+            raise ValueError(f"the damper block must have an input {s!r}")
+    if "F_MR" not in block.output_labels:
+        raise ValueError("the damper block must have an output 'F_MR'")
+    return block, (dict(BOUC_WEN_SOLVER_SETTINGS) if stiff else {})
+
+
+def hysteresis_loop(model, amplitude=0.005, frequency=5.0, current=0.0, *, cycles=3,
+                    points_per_cycle=400):
+    """Simulate ``x = amplitude sin(2 pi f t)`` and return the last cycle.
+
+    Parameters
+    ----------
+    model : ChoiPolynomialDamper, SpencerBoucWen or control.NonlinearIOSystem
+        A damper model, or a damper block (inputs ``v_rel``, ``i``, output
+        ``F_MR``) started from a zero state.
+    amplitude : float, optional
+        Displacement amplitude in m, default 5 mm (the paper's Fig. 1 test).
+    frequency : float, optional
+        Frequency in Hz, default 5 Hz.
+    current : float, optional
+        Constant coil current in A.
+    cycles : int, optional
+        Cycles simulated (>= 2); all but the last settle the states.
+    points_per_cycle : int, optional
+        Samples per cycle of the returned loop; also bounds the solver step.
+
+    Returns
+    -------
+    HysteresisLoop
+        ``time, displacement, velocity, force`` of the last cycle, closed
+        (first and last sample one period apart).
+    """
+    amplitude = positive_scalar(amplitude, "amplitude")
+    frequency = positive_scalar(frequency, "frequency")
+    current = float(current)
+    if not np.isfinite(current):
+        raise ValueError(f"current must be finite, got {current!r}")
+    if int(cycles) < 2 or int(points_per_cycle) < 50:
+        raise ValueError("cycles must be >= 2 and points_per_cycle >= 50")
+    block, settings = _block_and_solver(model)
+    omega = 2.0 * np.pi * frequency
+    n = int(cycles) * int(points_per_cycle)
+    t = np.linspace(0.0, int(cycles) / frequency, n + 1)
+    v = amplitude * omega * np.cos(omega * t)
+    u = np.zeros((block.ninputs, t.size))
+    u[block.input_labels.index("v_rel")] = v
+    u[block.input_labels.index("i")] = current
+    kwargs = dict(settings.get("solve_ivp_kwargs", {}))
+    kwargs["max_step"] = 1.0 / frequency / points_per_cycle
+    resp = ct.input_output_response(
+        block, t, u, np.zeros(block.nstates),
+        solve_ivp_method=settings.get("solve_ivp_method", "RK45"), solve_ivp_kwargs=kwargs)
+    force = np.asarray(np.atleast_2d(resp.outputs)[block.output_labels.index("F_MR")])
+    last = slice(n - int(points_per_cycle), n + 1)
+    return HysteresisLoop(t[last], amplitude * np.sin(omega * t[last]), v[last], force[last])
+
+
+def dissipated_energy(model, amplitude=0.005, frequency=5.0, current=0.0, **kwargs):
+    """Energy in J dissipated per steady cycle, the loop area ``int F dx``.
+
+    Parameters
+    ----------
+    model, amplitude, frequency, current
+        As in :func:`hysteresis_loop`; ``kwargs`` are passed on to it.
+
+    Returns
+    -------
+    float
+        ``int F v dt`` over one cycle (trapezoidal rule); positive for a
+        dissipative damper.
+    """
+    loop = hysteresis_loop(model, amplitude, frequency, current, **kwargs)
+    return float(np.trapezoid(loop.force * loop.velocity, loop.time))
+
+
+def plot_hysteresis(model, amplitude=0.005, frequency=5.0, currents=(0.0, 0.5, 1.0, 2.0),
+                    *, axes=None, **kwargs):
+    """Plot force against displacement and against velocity for several currents.
+
+    Parameters
+    ----------
+    model : ChoiPolynomialDamper, SpencerBoucWen or control.NonlinearIOSystem
+        As in :func:`hysteresis_loop`.
+    amplitude : float, optional
+        Displacement amplitude in m, default 5 mm.
+    frequency : float, optional
+        Frequency in Hz, default 5 Hz (the paper's Fig. 1 test).
+    currents : sequence of float, optional
+        Currents in A, one loop each.
+    axes : pair of matplotlib Axes, optional
+        Where to draw; default a new figure with two axes.
+    **kwargs
+        Passed to :func:`hysteresis_loop`.
+
+    Returns
+    -------
+    fig : matplotlib.figure.Figure
+    axes : tuple of two matplotlib Axes
+        Force vs displacement (mm) and force vs velocity (mm/s), force in N.
+    """
+    import matplotlib.pyplot as plt
+
+    if axes is None:
+        fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    else:
+        fig = axes[0].figure
+    ax_x, ax_v = axes
+    for current in currents:
+        loop = hysteresis_loop(model, amplitude, frequency, current, **kwargs)
+        label = f"{current:g} A"
+        ax_x.plot(1e3 * loop.displacement, loop.force, label=label)
+        ax_v.plot(1e3 * loop.velocity, loop.force, label=label)
+    ax_x.set_xlabel("displacement (mm)")
+    ax_v.set_xlabel("velocity (mm/s)")
+    for ax in axes:
+        ax.set_ylabel("damper force F_MR (N)")
+        ax.grid(True)
+    ax_v.legend(title="current")
+    fig.suptitle(f"{type(model).__name__}: {frequency:g} Hz, +/-{1e3 * amplitude:g} mm")
+    return fig, tuple(axes)
