@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 from dataclasses import dataclass
 
 __all__ = ["QuarterCarParams", "GRAVITY"]
@@ -70,13 +71,10 @@ class QuarterCarParams:
     def __post_init__(self):
         for field in dataclasses.fields(self):
             value = getattr(self, field.name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                try:
-                    value = float(value)
-                except (TypeError, ValueError):
-                    raise TypeError(
-                        f"QuarterCarParams.{field.name} must be a real number, "
-                        f"got {value!r}") from None
+            if isinstance(value, bool) or not isinstance(value, numbers.Real):
+                raise TypeError(
+                    f"QuarterCarParams.{field.name} must be a real number, "
+                    f"got {value!r}")
             if not math.isfinite(value) or value <= 0:
                 raise ValueError(
                     f"QuarterCarParams.{field.name} must be finite and > 0, "
