@@ -1,0 +1,31 @@
+"""Hand-written, vectorised, exact Mamdani fuzzy inference (numpy only).
+
+Modules: :mod:`.membership` (terms), :mod:`.variables` (linguistic
+variables), :mod:`.rules` (rules and rule bases), :mod:`.inference`
+(:class:`MamdaniSystem`), :mod:`.defuzz` (exact aggregation and
+defuzzification), :mod:`.fis` (MATLAB ``.fis`` files), :mod:`.paper` (the
+source paper's controller) and :mod:`.plotting` (figures).
+"""
+
+from .defuzz import DEFUZZ_METHODS, defuzzify
+from .inference import MamdaniSystem
+from .membership import Gaussian, MembershipFunction, Trapezoidal, Triangular
+from .paper import (
+                    PAPER_INPUT_LABELS,
+                    PAPER_OUTPUT_LABELS,
+                    PAPER_RULE_TABLE,
+                    fuzzy_controller,
+                    paper_fuzzy_system,
+)
+from .rules import Rule, RuleBase
+from .variables import LinguisticVariable, evenly_spaced_triangles
+
+__all__ = [
+    "MembershipFunction", "Triangular", "Trapezoidal", "Gaussian",
+    "LinguisticVariable", "evenly_spaced_triangles",
+    "Rule", "RuleBase",
+    "MamdaniSystem",
+    "DEFUZZ_METHODS", "defuzzify",
+    "PAPER_INPUT_LABELS", "PAPER_OUTPUT_LABELS", "PAPER_RULE_TABLE",
+    "paper_fuzzy_system", "fuzzy_controller",
+]

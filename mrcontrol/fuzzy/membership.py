@@ -1,0 +1,214 @@
+"""Membership functions: triangular, trapezoidal (incl. shoulders) and Gaussian.
+
+Every membership function is a small immutable object with a vectorised
+``__call__`` (arrays of any shape in, same shape out).  The piecewise-linear ones
+(:class:`Triangular`, :class:`Trapezoidal`) also expose their breakpoints
+(:attr:`MembershipFunction.knots`), which the exact defuzzifiers use.
+"""
+
+import math
+
+import numpy as np
+
+__all__ = ["MembershipFunction", "Triangular", "Trapezoidal", "Gaussian"]
+
+
+def _check_finite(name, value):
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} must be a real number, got {value!r}") from None
+    if not math.isfinite(value):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return value
+
+
+class MembershipFunction:
+    """Base class of the membership functions.
+
+    Subclasses implement :meth:`__call__` and set :attr:`params` and
+    :attr:`fis_type` (the MATLAB name, e.g. ``'trimf'``).
+
+    Attributes
+    ----------
+    params : tuple of float
+        Parameters in MATLAB ``.fis`` order.
+    fis_type : str
+        MATLAB Fuzzy Logic Toolbox name of the shape.
+    piecewise_linear : bool
+        True if the function is piecewise linear (exact defuzzification applies).
+    """
+
+    fis_type = ""
+    piecewise_linear = False
+
+    def __call__(self, x):  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    @property
+    def knots(self):
+        """Breakpoints ``(xs, ys)`` of a piecewise-linear function (None otherwise)."""
+        return None
+
+    @property
+    def support(self):
+        """Interval ``(lo, hi)`` outside which the membership is zero (may be infinite)."""
+        raise NotImplementedError  # pragma: no cover
+
+    def __repr__(self):
+        args = ", ".join(f"{p:g}" for p in self.params)
+        return f"{type(self).__name__}({args})"
+
+    def __eq__(self, other):
+        return type(self) is type(other) and self.params == other.params
+
+    def __hash__(self):
+        return hash((type(self).__name__, self.params))
+
+
+class Trapezoidal(MembershipFunction):
+    """Trapezoidal membership function (MATLAB ``trapmf``).
+
+    Zero left of `a`, rises linearly to 1 at `b`, equals 1 on ``[b, c]``, falls
+    to 0 at `d`.  ``a == b`` (or ``c == d``) gives a vertical edge, which is how
+    left (right) shoulders are written: e.g. ``Trapezoidal(lo, lo, c, d)``.
+    At a vertical edge the value at the edge itself is 1 (as in MATLAB).
+
+    Parameters
+    ----------
+    a, b, c, d : float
+        Breakpoints, ``a <= b <= c <= d``.
+
+    Raises
+    ------
+    ValueError
+        If the breakpoints are not finite and ordered.
+
+    Examples
+    --------
+    >>> mf = Trapezoidal(0.0, 1.0, 2.0, 4.0)
+    >>> float(mf(3.0))
+    0.5
+    """
+
+    fis_type = "trapmf"
+    piecewise_linear = True
+
+    def __init__(self, a, b, c, d):
+        a, b, c, d = (_check_finite(n, v) for n, v in zip("abcd", (a, b, c, d)))
+        if not a <= b <= c <= d:
+            raise ValueError(f"breakpoints must satisfy a <= b <= c <= d, got {(a, b, c, d)}")
+        if a == d:
+            raise ValueError("a trapezoid needs a < d (zero width)")
+        self.params = (a, b, c, d)
+        self._abcd = (a, b, c, d)
+
+    def __call__(self, x):
+        a, b, c, d = self._abcd
+        x = np.asarray(x, dtype=float)
+        left = (x - a) * (1.0 / (b - a)) if b > a else (x >= a) * 2.0 - 1.0
+        right = (d - x) * (1.0 / (d - c)) if d > c else (x <= d) * 2.0 - 1.0
+        return np.clip(np.minimum(left, right), 0.0, 1.0)
+
+    def scalar(self, x):
+        """Membership of one Python float (fast, no numpy)."""
+        a, b, c, d = self._abcd
+        if x < a or x > d:
+            return 0.0
+        if x < b:
+            return (x - a) / (b - a)
+        if x > c:
+            return (d - x) / (d - c)
+        return 1.0
+
+    @property
+    def knots(self):
+        a, b, c, d = self.params
+        return (a, b, c, d), (0.0, 1.0, 1.0, 0.0)
+
+    @property
+    def support(self):
+        return self.params[0], self.params[3]
+
+
+class Triangular(Trapezoidal):
+    """Triangular membership function (MATLAB ``trimf``).
+
+    Parameters
+    ----------
+    a, b, c : float
+        Left foot, peak and right foot, ``a <= b <= c``, ``a < c``.
+
+    Raises
+    ------
+    ValueError
+        If the breakpoints are not finite and ordered.
+
+    Examples
+    --------
+    >>> mf = Triangular(-1.0, 0.0, 1.0)
+    >>> mf([-0.5, 0.0, 2.0]).tolist()
+    [0.5, 1.0, 0.0]
+    """
+
+    fis_type = "trimf"
+
+    def __init__(self, a, b, c):
+        super().__init__(a, b, b, c)
+        self.params = (self._abcd[0], self._abcd[1], self._abcd[3])
+
+    @property
+    def knots(self):
+        a, b, c = self.params
+        return (a, b, c), (0.0, 1.0, 0.0)
+
+    @property
+    def support(self):
+        return self.params[0], self.params[2]
+
+
+class Gaussian(MembershipFunction):
+    """Gaussian membership function (MATLAB ``gaussmf``), ``exp(-(x-mean)^2 / (2 sigma^2))``.
+
+    Parameters
+    ----------
+    sigma : float
+        Standard deviation, > 0.
+    mean : float
+        Centre.
+
+    Notes
+    -----
+    The argument order ``(sigma, mean)`` is MATLAB's.  Gaussian terms are not
+    piecewise linear: systems using them are defuzzified on a fine grid (see
+    :func:`mrcontrol.fuzzy.defuzzify`).
+
+    Examples
+    --------
+    >>> float(Gaussian(1.0, 0.0)(0.0))
+    1.0
+    """
+
+    fis_type = "gaussmf"
+
+    def __init__(self, sigma, mean):
+        sigma = _check_finite("sigma", sigma)
+        mean = _check_finite("mean", mean)
+        if sigma <= 0:
+            raise ValueError(f"sigma must be > 0, got {sigma}")
+        self.params = (sigma, mean)
+
+    def __call__(self, x):
+        sigma, mean = self.params
+        z = (np.asarray(x, dtype=float) - mean) / sigma
+        return np.exp(-0.5 * z * z)
+
+    def scalar(self, x):
+        """Membership of one Python float (fast, no numpy)."""
+        sigma, mean = self.params
+        z = (x - mean) / sigma
+        return math.exp(-0.5 * z * z)
+
+    @property
+    def support(self):
+        return -math.inf, math.inf

@@ -1,0 +1,174 @@
+"""The source paper's fuzzy controller (Mamdani, 2 inputs x 5 labels, 7 output labels).
+
+The paper (Section IV, Table 2) fixes the structure: inputs sprung-mass
+velocity ``Vs`` and relative (piston) velocity ``Vrel`` with labels
+NL NS ZE PS PL, output ``C`` with labels NL NM NS ZE PS PM PL, the 25 rules of
+Table 2, min for AND and implication, max aggregation and centroid
+defuzzification.  It prints no membership-function breakpoints and no
+scaling (Fig. 4 is a picture).  The defaults chosen here:
+
+* every variable lives on the normalised universe ``[-1, 1]`` with evenly
+  spaced triangles (:func:`~mrcontrol.fuzzy.evenly_spaced_triangles`: peaks
+  at -1, -0.5, 0, 0.5, 1 for the inputs and at multiples of 1/3 for C, each
+  triangle's feet on its neighbours' peaks, memberships summing to one);
+* the physical inputs are divided by ``vs_scale = 0.5`` m/s and
+  ``vrel_scale = 1.0`` m/s, so |Vs| = 0.5 m/s and |Vrel| = 1 m/s reach the
+  outer labels (faster inputs are clamped);
+* ``C`` is read as the desired force on the sprung mass, positive up, of
+  ``C * force_scale`` with ``force_scale = 1500`` N.
+
+These reproduce the paper's Table 3 improvements to about 2 percentage points
+(see the project's domain notes); they are a plausible design, not the paper's.
+"""
+
+import control
+import numpy as np
+
+from .inference import MamdaniSystem
+from .rules import RuleBase
+from .variables import evenly_spaced_triangles
+
+__all__ = ["PAPER_INPUT_LABELS", "PAPER_OUTPUT_LABELS", "PAPER_RULE_TABLE",
+           "paper_fuzzy_system", "fuzzy_controller"]
+
+#: Labels of the inputs Vs and Vrel (paper, Table 2).
+PAPER_INPUT_LABELS = ("NL", "NS", "ZE", "PS", "PL")
+#: Labels of the output C.
+PAPER_OUTPUT_LABELS = ("NL", "NM", "NS", "ZE", "PS", "PM", "PL")
+#: Table 2: rows Vs = NL..PL, columns Vrel = NL..PL, entries C.
+PAPER_RULE_TABLE = (
+    ("PL", "PM", "PS", "ZE", "ZE"),
+    ("PM", "PS", "ZE", "ZE", "ZE"),
+    ("PM", "PS", "ZE", "NS", "NM"),
+    ("ZE", "ZE", "ZE", "NS", "NM"),
+    ("ZE", "ZE", "NS", "NM", "NL"),
+)
+
+
+def paper_fuzzy_system(input_terms=None, output_terms=None, rule_table=PAPER_RULE_TABLE,
+                       defuzzification="centroid", name="paper_flc"):
+    """The paper's Mamdani system on normalised universes.
+
+    Parameters
+    ----------
+    input_terms : LinguisticVariable or pair of them, optional
+        Replacement input variables (named ``'Vs'`` and ``'Vrel'``, labels
+        :data:`PAPER_INPUT_LABELS`).  Default: evenly spaced triangles on
+        ``[-1, 1]``.
+    output_terms : LinguisticVariable, optional
+        Replacement output variable ``'C'``.  Default: evenly spaced triangles
+        on ``[-1, 1]``.
+    rule_table : 5 x 5 sequence of str, optional
+        Rule table (default: the paper's Table 2).
+    defuzzification : str, optional
+        Default ``'centroid'`` (the paper's).
+    name : str, optional
+        System name.
+
+    Returns
+    -------
+    MamdaniSystem
+        Inputs ``Vs``, ``Vrel`` (normalised), output ``C`` in ``[-1, 1]``;
+        min AND, min implication, max aggregation.
+
+    Examples
+    --------
+    >>> fis = paper_fuzzy_system()
+    >>> round(fis.evaluate(-1.0, -1.0), 4)   # rule 1: Vs NL and Vrel NL -> C PL
+    0.8889
+    """
+    if input_terms is None:
+        vs = evenly_spaced_triangles("Vs", (-1.0, 1.0), PAPER_INPUT_LABELS)
+        vrel = evenly_spaced_triangles("Vrel", (-1.0, 1.0), PAPER_INPUT_LABELS)
+    else:
+        vs, vrel = input_terms
+    if output_terms is None:
+        output_terms = evenly_spaced_triangles("C", (-1.0, 1.0), PAPER_OUTPUT_LABELS)
+    rules = RuleBase.from_table(rule_table, vs.name, vs.labels, vrel.name, vrel.labels,
+                                output_terms.name)
+    return MamdaniSystem([vs, vrel], [output_terms], rules, and_method="min",
+                         implication="min", aggregation="max",
+                         defuzzification=defuzzification, name=name)
+
+
+def _positive(name, value):
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} must be a positive number, got {value!r}") from None
+    if not (np.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be finite and > 0, got {value!r}")
+    return value
+
+
+def fuzzy_controller(vs_scale=0.5, vrel_scale=1.0, force_scale=1500.0, system=None,
+                     name="controller"):
+    """The paper's fuzzy controller as a static python-control block.
+
+    Parameters
+    ----------
+    vs_scale : float, optional
+        Sprung-mass velocity (m/s) at which ``Vs`` reaches its outer labels
+        (default 0.5): the fuzzy input is ``v_s / vs_scale``.
+    vrel_scale : float, optional
+        Relative velocity (m/s) at which ``Vrel`` reaches its outer labels
+        (default 1.0).
+    force_scale : float, optional
+        Force (N) of ``C = 1`` (default 1500).
+    system : MamdaniSystem, optional
+        The fuzzy system (default :func:`paper_fuzzy_system`); inputs
+        normalised ``(Vs, Vrel)``, one output ``C``.
+    name : str, optional
+        Block name (default ``'controller'``).
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        Static block, inputs ``v_s`` (m/s, positive up) and ``v_rel``
+        (``v_s - v_us``, m/s, positive in extension), output ``F_desired`` (N).
+
+    Notes
+    -----
+    *Sign convention.*  ``C`` is read as the desired force on the sprung mass,
+    positive up, of ``C * force_scale``.  The damper force ``F_MR`` acts as
+    ``-F_MR`` on the sprung mass (paper eq. 6), so the block outputs the
+    desired damper force in the ``F_MR`` convention (positive resisting
+    extension)::
+
+        F_desired = -force_scale * C(v_s / vs_scale, v_rel / vrel_scale)
+
+    Check with rule 1: ``Vs`` NL and ``Vrel`` NL give ``C`` PL, i.e. push the
+    body up while it moves down and the damper compresses; ``F_desired < 0``
+    with ``v_rel < 0`` is a dissipative force the damper can deliver.
+
+    *Parameters* are bound in a closure; the block has no ``params``, so it
+    cannot clash with other blocks' parameters inside ``interconnect``.
+
+    *Batches.*  The output function accepts ``u`` of shape ``(2,)`` or
+    ``(2, N)`` and returns ``(1,)`` or ``(1, N)``.  Inputs beyond the scales
+    are clamped; a NaN input raises ``ValueError``.
+
+    Examples
+    --------
+    >>> ctrl = fuzzy_controller()
+    >>> ctrl.input_labels, ctrl.output_labels
+    (['v_s', 'v_rel'], ['F_desired'])
+    """
+    vs_scale = _positive("vs_scale", vs_scale)
+    vrel_scale = _positive("vrel_scale", vrel_scale)
+    force_scale = _positive("force_scale", force_scale)
+    fis = paper_fuzzy_system() if system is None else system
+    if not isinstance(fis, MamdaniSystem) or len(fis.inputs) != 2 or len(fis.outputs) != 1:
+        raise TypeError("system must be a MamdaniSystem with 2 inputs and 1 output")
+    inv_vs, inv_vrel = 1.0 / vs_scale, 1.0 / vrel_scale
+
+    def outfcn(t, x, u, params):
+        u = np.asarray(u, dtype=float)
+        if u.ndim == 1:
+            c = fis.evaluate(float(u[0]) * inv_vs, float(u[1]) * inv_vrel)
+            return np.array([-force_scale * c])
+        c = fis.evaluate(u[0] * inv_vs, u[1] * inv_vrel)
+        return (-force_scale * c)[None, ...]
+
+    return control.nlsys(None, outfcn, inputs=["v_s", "v_rel"], outputs=["F_desired"],
+                         name=name, params={})

@@ -1,0 +1,159 @@
+"""Linguistic variables: a bounded universe and named membership functions (terms)."""
+
+import math
+
+import numpy as np
+
+from .membership import MembershipFunction, Triangular
+
+__all__ = ["LinguisticVariable", "evenly_spaced_triangles"]
+
+
+class LinguisticVariable:
+    """A linguistic variable on a bounded universe.
+
+    Parameters
+    ----------
+    name : str
+        Variable name (a valid identifier is recommended; used in rules).
+    universe : tuple of float
+        ``(lo, hi)``, finite, ``lo < hi``.  Inputs are clamped into it; output
+        terms are integrated over it.
+    terms : dict of str to MembershipFunction
+        Term (label) names and their membership functions, in display order.
+
+    Raises
+    ------
+    ValueError
+        If the universe is not finite and increasing, or a term name repeats.
+    TypeError
+        If a term is not a :class:`MembershipFunction`.
+
+    Examples
+    --------
+    >>> from mrcontrol.fuzzy import Triangular
+    >>> v = LinguisticVariable("e", (-1, 1), {"N": Triangular(-2, -1, 1),
+    ...                                      "P": Triangular(-1, 1, 2)})
+    >>> v.fuzzify(0.5).tolist()
+    [0.25, 0.75]
+    """
+
+    def __init__(self, name, universe, terms):
+        if not isinstance(name, str) or not name:
+            raise TypeError(f"name must be a non-empty string, got {name!r}")
+        try:
+            lo, hi = (float(u) for u in universe)
+        except (TypeError, ValueError):
+            raise TypeError(f"universe must be a pair (lo, hi), got {universe!r}") from None
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise ValueError(f"universe must be finite with lo < hi, got {universe!r}")
+        terms = dict(terms)
+        if not terms:
+            raise ValueError(f"variable {name!r} needs at least one term")
+        for label, mf in terms.items():
+            if not isinstance(label, str) or not label:
+                raise TypeError(f"term names must be non-empty strings, got {label!r}")
+            if not isinstance(mf, MembershipFunction):
+                raise TypeError(f"term {label!r} of {name!r} is not a MembershipFunction: {mf!r}")
+        self.name = name
+        self.universe = (lo, hi)
+        self.terms = terms
+
+    @property
+    def labels(self):
+        """Term names, in order (list of str)."""
+        return list(self.terms)
+
+    @property
+    def piecewise_linear(self):
+        """True if every term is piecewise linear."""
+        return all(mf.piecewise_linear for mf in self.terms.values())
+
+    def index(self, label):
+        """Position of term `label` (raises ValueError naming the accepted labels)."""
+        try:
+            return self.labels.index(label)
+        except ValueError:
+            raise ValueError(
+                f"unknown term {label!r} for variable {self.name!r}; "
+                f"accepted: {self.labels}") from None
+
+    def clamp(self, x):
+        """Clamp `x` (array-like) into the universe."""
+        lo, hi = self.universe
+        return np.clip(np.asarray(x, dtype=float), lo, hi)
+
+    def fuzzify(self, x):
+        """Membership of `x` in every term.
+
+        Parameters
+        ----------
+        x : array_like
+            Values (any shape).  Values outside the universe are clamped to it.
+
+        Returns
+        -------
+        ndarray
+            Shape ``(n_terms,) + x.shape``.
+        """
+        x = self.clamp(x)
+        return np.stack([mf(x) for mf in self.terms.values()])
+
+    def knots(self):
+        """Sorted unique breakpoints of all piecewise-linear terms inside the universe,
+        including the universe ends (ndarray)."""
+        lo, hi = self.universe
+        pts = [lo, hi]
+        for mf in self.terms.values():
+            if mf.piecewise_linear:
+                pts.extend(x for x in mf.knots[0] if lo < x < hi)
+        return np.unique(np.array(pts, dtype=float))
+
+    def __repr__(self):
+        return (f"LinguisticVariable({self.name!r}, universe={self.universe}, "
+                f"terms={self.terms!r})")
+
+
+def evenly_spaced_triangles(name, universe, labels):
+    """Linguistic variable with evenly spaced, overlapping triangles.
+
+    The `n` peaks are spread evenly from ``lo`` to ``hi``; each triangle reaches
+    zero at its neighbours' peaks, so the memberships sum to one everywhere on
+    the universe (a Ruspini partition).  The two outer triangles have their
+    peaks on the universe ends and their outer feet one spacing beyond them, so
+    inside the universe they look like shoulders with a slope.
+
+    Parameters
+    ----------
+    name : str
+        Variable name.
+    universe : tuple of float
+        ``(lo, hi)``.
+    labels : sequence of str
+        Term names, from the lowest to the highest (at least 2).
+
+    Returns
+    -------
+    LinguisticVariable
+
+    Examples
+    --------
+    >>> v = evenly_spaced_triangles("x", (-1, 1), ["N", "Z", "P"])
+    >>> v.terms["Z"]
+    Triangular(-1, 0, 1)
+    """
+    labels = list(labels)
+    if len(labels) < 2:
+        raise ValueError(f"labels needs at least 2 names, got {labels!r}")
+    lo, hi = (float(u) for u in universe)
+    if not lo < hi:
+        raise ValueError(f"universe must have lo < hi, got {universe!r}")
+    n = len(labels)
+    mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+    # symmetric formula: peaks i and n-1-i are exact mirror images about mid
+    peaks = [mid + half * (2 * i - (n - 1)) / (n - 1) for i in range(n)]
+    peaks[0], peaks[-1] = lo, hi
+    h = (hi - lo) / (n - 1)
+    ext = [lo - h] + peaks + [hi + h]
+    terms = {lab: Triangular(ext[i], ext[i + 1], ext[i + 2]) for i, lab in enumerate(labels)}
+    return LinguisticVariable(name, (lo, hi), terms)

@@ -1,0 +1,109 @@
+"""The paper's controller: rule table, symmetry, bounds, clamping, block, scikit-fuzzy."""
+
+import control
+import numpy as np
+import pytest
+
+from mrcontrol.fuzzy import (
+    PAPER_OUTPUT_LABELS,
+    PAPER_RULE_TABLE,
+    fuzzy_controller,
+    paper_fuzzy_system,
+)
+
+
+def test_rule_table_is_antisymmetric():
+    # f(-vs, -vrel) = -f(vs, vrel) needs rule(i, j) = -rule(4 - i, 4 - j)
+    neg = {lab: PAPER_OUTPUT_LABELS[6 - k] for k, lab in enumerate(PAPER_OUTPUT_LABELS)}
+    for i in range(5):
+        for j in range(5):
+            assert PAPER_RULE_TABLE[i][j] == neg[PAPER_RULE_TABLE[4 - i][4 - j]]
+
+
+def test_rule_numbering_follows_paper():
+    rb = paper_fuzzy_system().rules
+    assert len(rb) == 25
+    assert rb[1].antecedent == {"Vs": "NL", "Vrel": "NS"} and rb[1].consequent == {"C": "PM"}
+    assert rb[23].antecedent == {"Vs": "PL", "Vrel": "PS"} and rb[23].consequent == {"C": "NM"}
+
+
+def test_surface_antisymmetric_and_bounded():
+    fis = paper_fuzzy_system()
+    rng = np.random.default_rng(3)
+    vs, vrel = rng.uniform(-1.2, 1.2, (2, 2000))
+    f = fis.evaluate(vs, vrel)
+    # the default terms are exact mirror images, so only rounding differs
+    np.testing.assert_allclose(fis.evaluate(-vs, -vrel), -f, rtol=0, atol=1e-14)
+    # centroid of a set inside [-1, 1]; outer terms are half inside: |C| <= 8/9
+    assert np.all(np.abs(f) <= 8.0 / 9.0 + 1e-14)
+    assert fis.evaluate(0.0, 0.0) == 0.0
+
+
+def test_clamping_at_and_beyond_the_edges():
+    fis = paper_fuzzy_system()
+    corner = fis.evaluate(1.0, 1.0)
+    # at the edge only rule 25 (PL, PL -> NL) fires, at full strength: centroid of the
+    # half triangle [-1, -2/3] = -1 + (1/3) / 3 = -8/9.  Not zero (an anchor bug).
+    assert corner == pytest.approx(-8.0 / 9.0, abs=1e-15)
+    for v in (1.0 + 1e-12, 1.5, 1e6, np.inf):
+        assert fis.evaluate(v, v) == corner
+        assert fis.evaluate(-v, -v) == -corner
+    edge = fis.evaluate(np.array([1.0, 3.0]), np.array([0.3, 0.3]))
+    assert edge[0] == edge[1] != 0.0
+
+
+def test_controller_block_signals_and_sign():
+    ctrl = fuzzy_controller()
+    assert isinstance(ctrl, control.NonlinearIOSystem)
+    assert ctrl.name == "controller"
+    assert ctrl.input_labels == ["v_s", "v_rel"] and ctrl.output_labels == ["F_desired"]
+    assert ctrl.nstates == 0
+    # body moving down, damper compressing -> C PL -> push body up -> F_desired < 0
+    y = ctrl.output(0, [], [-0.5, -1.0])
+    assert y.shape == (1,)
+    assert y[0] == pytest.approx(-1500 * 8.0 / 9.0, rel=1e-14)
+    assert ctrl.output(0, [], [-0.25, -0.5])[0] < 0
+
+
+def test_controller_broadcasts_over_batch():
+    ctrl = fuzzy_controller(vs_scale=0.4, vrel_scale=0.8, force_scale=1000.0)
+    rng = np.random.default_rng(11)
+    u = rng.uniform(-1, 1, (2, 50))
+    yb = ctrl.outfcn(0.0, np.zeros((0, 50)), u, {})   # output() would flatten u
+    assert yb.shape == (1, 50)
+    ys = np.array([ctrl.output(0, [], u[:, n])[0] for n in range(50)])
+    np.testing.assert_allclose(yb[0], ys, rtol=0, atol=1e-12)  # scalar and batch paths
+    np.testing.assert_allclose(
+        yb[0], -1000.0 * paper_fuzzy_system().evaluate(u[0] / 0.4, u[1] / 0.8), atol=1e-12)
+
+
+def test_controller_validates():
+    with pytest.raises(ValueError, match="force_scale"):
+        fuzzy_controller(force_scale=-1)
+    with pytest.raises(ValueError, match="NaN"):
+        fuzzy_controller().output(0, [], [np.nan, 0.0])
+
+
+def test_agrees_with_scikit_fuzzy_on_a_fine_universe():
+    fuzz = pytest.importorskip("skfuzzy")
+    sk = pytest.importorskip("skfuzzy.control")
+    fis = paper_fuzzy_system()
+    ants = []
+    for v in fis.inputs:
+        a = sk.Antecedent(np.linspace(-1, 1, 2001), v.name)
+        for lab, mf in v.terms.items():
+            a[lab] = fuzz.trimf(a.universe, list(mf.params))
+        ants.append(a)
+    c = sk.Consequent(np.linspace(-1, 1, 20001), "C")
+    for lab, mf in fis.outputs[0].terms.items():
+        c[lab] = fuzz.trimf(c.universe, list(mf.params))
+    rules = [sk.Rule(ants[0][r.antecedent["Vs"]] & ants[1][r.antecedent["Vrel"]],
+                     c[r.consequent["C"]]) for r in fis.rules]
+    sim = sk.ControlSystemSimulation(sk.ControlSystem(rules))
+    rng = np.random.default_rng(5)
+    for vs, vrel in rng.uniform(-1, 1, (10, 2)):
+        sim.input["Vs"], sim.input["Vrel"] = vs, vrel
+        sim.compute()
+        # skfuzzy samples the output on h = 1e-4 and misses crossing kinks: its
+        # error is O(h^2 * slope jump / area) ~ 1e-7; measured 1e-8
+        assert sim.output["C"] == pytest.approx(fis.evaluate(vs, vrel), abs=1e-6)
