@@ -97,7 +97,7 @@ def mr_damper(model=None, *, branch=None, name="damper"):
     >>> d = mr_damper()
     >>> d.input_labels, d.output_labels
     (['v_rel', 'i'], ['F_MR'])
-    >>> d._out(0.0, np.zeros((1, 3)), np.array([[0.1] * 3, [0.0, 1.0, 2.0]])).shape
+    >>> d.outfcn(0.0, np.zeros((1, 3)), np.array([[0.1] * 3, [0.0, 1.0, 2.0]]), {}).shape
     (1, 3)
     """
     if model is None:

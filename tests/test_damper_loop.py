@@ -1,0 +1,90 @@
+"""Closed loops with the damper blocks: no algebraic loop, convergence in tau."""
+
+import control as ct
+import numpy as np
+import pytest
+
+from mrcontrol.damper import (
+    BOUC_WEN_SOLVER_SETTINGS,
+    AccelerationBranch,
+    SpencerBoucWen,
+    current_driver,
+    damper_inverse,
+    mr_damper,
+    mr_quarter_car,
+)
+from mrcontrol.plant import quarter_car
+from mrcontrol.roads import bump, step
+from mrcontrol.simulation import simulate
+
+# The paper's 0.1 m step and a 0.1 m, 2 m bump at 10 m/s, applied early
+# (t0 = 0.05 s) and simulated for 0.5 s to keep the suite fast: the largest
+# piston speeds (~2.9 m/s, far beyond the fitted 0.157 m/s) occur in the
+# first 0.1 s after the step.
+ROADS = {"step": step(0.1, 0.05), "bump": bump(0.1, 2.0, 10.0, 0.05)}
+
+
+def _finite_response(resp):
+    for name in ("x_s", "a_s", "F_MR", "i"):
+        assert np.all(np.isfinite(np.asarray(resp.outputs[name]))), name
+
+
+def test_mr_quarter_car_signals():
+    car = mr_quarter_car()
+    assert car.name == "mr_car"
+    assert car.input_labels == ["x_r", "i_cmd"]
+    assert car.output_labels == list(quarter_car().output_labels) + ["F_MR", "i"]
+
+
+@pytest.mark.parametrize("road", sorted(ROADS))
+def test_no_algebraic_loop_constant_current(road):
+    resp = simulate(mr_quarter_car(), ROADS[road], 0.5, inputs={"i_cmd": 1.0})
+    _finite_response(resp)
+    v = np.asarray(resp.outputs["v_rel"])
+    assert np.abs(v).max() > 1.0  # the run leaves the fitted range, as intended
+    assert np.allclose(np.asarray(resp.outputs["i"]), 1.0)
+
+
+def test_no_algebraic_loop_with_inverse_in_the_loop():
+    # Inverse -> driver -> damper -> plant -> v_rel -> inverse and damper.
+    system = ct.interconnect(
+        [quarter_car(), damper_inverse(), current_driver(), mr_damper()],
+        inputs=["x_r", "F_desired"], outputs=["x_s", "a_s", "F_MR", "i", "i_cmd"],
+        check_unused=False)
+    resp = simulate(system, ROADS["step"], 0.5, inputs={"F_desired": 800.0})
+    _finite_response(resp)
+    f, i = np.asarray(resp.outputs["F_MR"]), np.asarray(resp.outputs["i"])
+    assert np.all((0.0 <= i) & (i <= 2.0))
+    # Where the current is not clipped, the damper gives the requested force:
+    # both filter states see the same v_rel, so the inverse is exact (1e-6 N
+    # round trip; 1e-3 N allows for the solver's interpolation of outputs).
+    free = (i > 1e-6) & (i < 2.0 - 1e-6)
+    assert free.sum() > 50
+    assert np.max(np.abs(f[free] - 800.0)) < 1e-3
+
+
+def test_bouc_wen_swaps_in():
+    car = mr_quarter_car(damper=mr_damper(SpencerBoucWen()))
+    assert car.input_labels == ["x_r", "i_cmd"]
+    resp = simulate(car, ROADS["bump"], 0.5, inputs={"i_cmd": 1.0}, **BOUC_WEN_SOLVER_SETTINGS)
+    _finite_response(resp)
+
+
+def test_closed_loop_converges_as_tau_is_refined():
+    # Step, 1 A, tau = 2, 1, 0.5 ms against 0.25 ms. Measured: sprung-mass
+    # displacement within 0.4 mm and RMS sprung acceleration within 0.2 %
+    # (8.08-8.09 m/s^2). The force itself does not converge pointwise: near
+    # rest the Choi branches give +/-1 kN at v = 0 and the loop chatters at an
+    # amplitude set by the plant, not by tau (see docs/damper.rst), so the
+    # check is on motion quantities, with bounds 2-5x the measured spread.
+    out = {}
+    for tau in (2e-3, 1e-3, 5e-4, 2.5e-4):
+        car = mr_quarter_car(damper=mr_damper(branch=AccelerationBranch(tau=tau)))
+        resp = simulate(car, ROADS["step"], 0.5, inputs={"i_cmd": 1.0})
+        out[tau] = (np.asarray(resp.outputs["x_s"]), np.asarray(resp.outputs["a_s"]))
+    ref_x, ref_a = out[2.5e-4]
+    ref_rms = np.sqrt(np.mean(ref_a**2))
+    for tau in (2e-3, 1e-3, 5e-4):
+        x, a = out[tau]
+        assert np.max(np.abs(x - ref_x)) < 1e-3
+        assert abs(np.sqrt(np.mean(a**2)) - ref_rms) / ref_rms < 5e-3
