@@ -74,8 +74,12 @@ class OutputGeometry:
         mfs = list(variable.terms.values())
         f1 = np.array([mf(x1) for mf in mfs])
         f2 = np.array([mf(x2) for mf in mfs])
-        self.u = np.maximum(2.0 * f1 - f2, 0.0)
-        self.w = np.maximum(2.0 * f2 - f1, 0.0)
+        u, w = 2.0 * f1 - f2, 2.0 * f2 - f1
+        # snap the rounding of the extrapolation (a few 1e-16) onto 0 and 1
+        for v in (u, w):
+            v[np.abs(v) < 1e-12] = 0.0
+            v[np.abs(v - 1.0) < 1e-12] = 1.0
+        self.u, self.w = np.maximum(u, 0.0), np.maximum(w, 0.0)
 
 
 def _safe_div(num, den):

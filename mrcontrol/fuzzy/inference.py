@@ -2,6 +2,7 @@
 
 import numpy as np
 
+from .compiled import compile_fast_paths
 from .defuzz import DEFUZZ_METHODS, OutputGeometry, _defuzz_points, aggregate_exact, aggregate_grid
 from .rules import RuleBase
 from .variables import LinguisticVariable
@@ -12,6 +13,7 @@ _TNORMS = ("min", "prod")
 _SNORMS = ("max", "probor")
 _IMPLICATIONS = ("min", "prod")
 _AGGREGATIONS = ("max", "sum")
+_SCALAR_TYPES = frozenset({float, int, np.float64})
 
 
 def _choice(name, value, accepted):
@@ -96,8 +98,8 @@ class MamdaniSystem:
             self.inputs, self.outputs)
         self._geometry = [OutputGeometry(v) if v.piecewise_linear else None
                           for v in self.outputs]
-        self._scalar = None
-        self._fast = None
+        self._n_inputs = len(self.inputs)
+        self._fast = compile_fast_paths(self)
 
     # ------------------------------------------------------------------ inputs
     @property
@@ -246,14 +248,16 @@ class MamdaniSystem:
             For NaN inputs (unless ``nan='propagate'``), unknown input names
             or an unknown method.
         """
+        fast = self._fast[1]
+        if (fast is not None and method is None and nan == "raise" and not kwargs
+                and len(args) == self._n_inputs):
+            for a in args:
+                if type(a) not in _SCALAR_TYPES:
+                    break
+            else:
+                return fast(*args)
         method = self.defuzzification if method is None else _choice(
             "method", method, DEFUZZ_METHODS)
-        if (not kwargs and nan == "raise" and method == self.defuzzification
-                and len(args) == len(self.inputs)
-                and all(type(a) is float or type(a) is int for a in args)):
-            fast = self._scalar_path()
-            if fast is not None:
-                return fast(*args)
         arrays, bad = self._collect(args, kwargs, nan)
         shape = arrays[0].shape
         flat = [np.where(bad, 0.5 * sum(v.universe), a).reshape(-1)
@@ -275,11 +279,24 @@ class MamdaniSystem:
 
     __call__ = evaluate
 
-    def _scalar_path(self):
-        return None
+    def scalar_function(self):
+        """The compiled pure-Python evaluator for scalar inputs, or None.
+
+        Available for single-output systems with trapezoidal/triangular
+        inputs, AND rules, min implication, max aggregation and centroid
+        (see :mod:`mrcontrol.fuzzy.compiled`).  It takes the inputs as
+        floats, positionally, clamps them, raises ``ValueError`` on NaN and
+        returns a float; it skips :meth:`evaluate`'s argument handling, which
+        makes it the cheapest call in a simulation loop.
+
+        Returns
+        -------
+        callable or None
+        """
+        return self._fast[1]
 
     def _batch_path(self, method):
-        return None
+        return self._fast[0] if method == self.defuzzification else None
 
     def __repr__(self):
         return (f"MamdaniSystem(name={self.name!r}, inputs={self.input_names}, "

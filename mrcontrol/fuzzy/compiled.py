@@ -1,0 +1,402 @@
+"""Fast exact centroid for max-min systems whose output terms overlap pairwise.
+
+For max aggregation and min implication, on an elementary interval where at
+most two output terms are non-zero (true of every Ruspini partition and of
+most hand-made designs), ``max(P1, P2) = P1 + P2 - min(P1, P2)`` with
+``P_k = min(a_k, line_k)`` and ``min(P1, P2) = min(min(a1, a2), line_1, line_2)``.
+So the area and first moment of the aggregated set are sums, with signs, of
+integrals of one *capped segment* ``int min(c, line)`` over a straight
+piece.  With ``lo``/``hi`` the smaller/larger end value of the line, length
+``h`` and ``t = clip(c, lo, hi) - lo``, ``D = hi - lo``::
+
+    int min(c, line) dx     = h min(c, lo) + h (t - t^2 / (2 D))
+    int z min(c, line) dz   = h z_m min(c, lo) + h^2 (t / 2 - t^3 / (6 D^2))
+
+(``z`` measured from the ``lo`` end), a polynomial in the features
+``min(c, lo), t, t^2, t^3``.  The whole centroid therefore is a ratio of two
+dot products of a few feature rows with fixed coefficients: one matrix
+product, exact to rounding, with no sort and no output grid.
+
+:func:`compile_fast_paths` builds that for a :class:`MamdaniSystem`, plus a
+pure-Python scalar path for scalar calls.  Systems that do not qualify
+(Gaussian terms, product implication, sum aggregation, more than two terms
+overlapping on an interval, OR/NOT rules, other defuzzifiers) use the general
+exact path of :mod:`.defuzz`.
+"""
+
+import bisect
+
+import numpy as np
+
+from .membership import Trapezoidal
+
+__all__ = ["compile_fast_paths"]
+
+# points per chunk of the batch path: keeps the temporaries in cache
+_CHUNK = 4096
+
+
+def _segment_features(p, q, u, w):
+    """Feature key and (area, moment) coefficients of one capped segment."""
+    h = q - p
+    lo, hi = min(u, w), max(u, w)
+    rising = w >= u
+    x_lo = p if rising else q
+    sig = 1.0 if rising else -1.0
+    d = hi - lo
+    k2 = 0.5 / d if d > 0 else 0.0
+    k3 = 1.0 / (6.0 * d * d) if d > 0 else 0.0
+    xm = 0.5 * (p + q)
+    # features: [min(c, lo), t, t^2, t^3]
+    area = (h, h, -h * k2, 0.0)
+    moment = (h * xm, x_lo * h + sig * h * h / 2.0, -x_lo * h * k2, -sig * h * h * k3)
+    return (lo, hi if d > 0 else lo), area, moment
+
+
+def _output_segments(geometry):
+    """Signed capped segments ``(level_key, p, q, u, w, sign)`` or None if not eligible."""
+    segs = []
+    n_terms, n_int = geometry.u.shape
+    for i in range(n_int):
+        p, q = geometry.p[i], geometry.q[i]
+        active = [k for k in range(n_terms) if geometry.u[k, i] > 0 or geometry.w[k, i] > 0]
+        if len(active) > 2:
+            return None
+        for k in active:
+            segs.append(((k,), p, q, geometry.u[k, i], geometry.w[k, i], 1.0))
+        if len(active) == 2:
+            k1, k2 = active
+            u1, w1, u2, w2 = (geometry.u[k1, i], geometry.w[k1, i],
+                              geometry.u[k2, i], geometry.w[k2, i])
+            den = (w1 - u1) - (w2 - u2)
+            s = (u2 - u1) / den if den != 0 else -1.0
+            cuts = [0.0] + ([s] if 0.0 < s < 1.0 else []) + [1.0]
+            for s0, s1 in zip(cuts[:-1], cuts[1:]):
+                lo_v = min(u1 + s0 * (w1 - u1), u2 + s0 * (w2 - u2))
+                hi_v = min(u1 + s1 * (w1 - u1), u2 + s1 * (w2 - u2))
+                segs.append(((k1, k2), p + s0 * (q - p), p + s1 * (q - p), lo_v, hi_v, -1.0))
+    return segs
+
+
+class _CentroidTable:
+    """Feature groups and coefficients of the capped-segment centroid.
+
+    Groups sharing a level (one term, or the min of two terms) and the same
+    ``lo``/``hi`` share their features; single-term and two-term groups form
+    two blocks evaluated with a few array operations each.
+    """
+
+    def __init__(self, segs, universe):
+        groups = {}
+        for key, p, q, u, w, sign in segs:
+            (lo, hi), area, moment = _segment_features(p, q, u, w)
+            g = groups.setdefault((key, lo, hi), [np.zeros(4), np.zeros(4)])
+            g[0] += sign * np.array(area)
+            g[1] += sign * np.array(moment)
+        self.groups = [(key, lo, hi, tuple(a), tuple(m))
+                       for (key, lo, hi), (a, m) in groups.items()]
+        self.blocks = []
+        for size in (1, 2):
+            sel = [g for g in self.groups if len(g[0]) == size]
+            if not sel:
+                continue
+            keys = np.array([g[0] for g in sel])
+            lo = np.array([g[1] for g in sel])[:, None]
+            hi = np.array([g[2] for g in sel])[:, None]
+            coef = np.array([[g[3] for g in sel], [g[4] for g in sel]])   # (2, G, 4)
+            self.blocks.append((keys, lo, hi, bool((lo > 0).any()),
+                                bool((lo > 0).any() or (hi < 1).any()),
+                                [np.ascontiguousarray(coef[:, :, j]) for j in range(4)]))
+        self.midpoint = 0.5 * (universe[0] + universe[1])
+
+    def batch(self, alpha):
+        """Centroid for levels ``alpha`` of shape (n_terms, N)."""
+        acc = np.zeros((2, alpha.shape[1]))
+        for keys, lo, hi, use_c1, use_clip, coef in self.blocks:
+            c = alpha[keys[:, 0]] if keys.shape[1] == 1 else np.minimum(
+                alpha[keys[:, 0]], alpha[keys[:, 1]])
+            if use_c1:
+                acc += coef[0] @ np.minimum(c, lo)
+            t = np.clip(c, lo, hi) - lo if use_clip else c
+            t2 = t * t
+            acc += coef[1] @ t
+            acc += coef[2] @ t2
+            acc += coef[3] @ (t2 * t)
+        area, moment = acc
+        empty = ~(area > 0)
+        return np.where(empty, self.midpoint, moment / np.where(empty, 1.0, area))
+
+
+def _stacked_trapezoids(var):
+    """Parameters for vectorised evaluation of all terms of an input at once."""
+    if not all(isinstance(mf, Trapezoidal) for mf in var.terms.values()):
+        return None
+    abcd = np.array([mf._abcd for mf in var.terms.values()])
+    a, b, c, d = abcd.T
+    with np.errstate(divide="ignore"):
+        ila = np.where(b > a, 1.0 / np.where(b > a, b - a, 1.0), np.inf)
+        ird = np.where(d > c, 1.0 / np.where(d > c, d - c, 1.0), np.inf)
+    return a[:, None], ila[:, None], d[:, None], ird[:, None]
+
+
+def compile_fast_paths(system):
+    """Fast batch and scalar evaluators for an eligible system.
+
+    Parameters
+    ----------
+    system : MamdaniSystem
+
+    Returns
+    -------
+    batch : callable or None
+        ``batch(list_of_flat_input_arrays) -> list of (N,) arrays``.
+    scalar : callable or None
+        ``scalar(*floats) -> float`` (single-output systems only).
+    """
+    s = system
+    if (s.implication != "min" or s.aggregation != "max" or s.defuzzification != "centroid"
+            or s._is_or.any() or (s._ante < 0).any() or (s._cons <= 0).any()
+            or len(s.outputs) != 1 or s._geometry[0] is None):
+        return None, None
+    segs = _output_segments(s._geometry[0])
+    if segs is None:
+        return None, None
+    table = _CentroidTable(segs, s.outputs[0].universe)
+    n_terms = len(s.outputs[0].terms)
+    order = np.argsort(s._cons[:, 0], kind="stable")
+    cons_sorted = s._cons[order, 0] - 1
+    present, starts = np.unique(cons_sorted, return_index=True)
+    spans = list(zip(present, starts, list(starts[1:]) + [len(cons_sorted)]))
+    stacks = [_stacked_trapezoids(v) for v in s.inputs]
+    ante = s._ante[order]
+    weight = s._weight[order]
+    t_and = np.minimum if s.and_method == "min" else np.multiply
+
+    def batch(flat):
+        n = flat[0].size
+        if n <= _CHUNK:
+            return [chunk(flat)]
+        out = np.empty(n)
+        for j in range(0, n, _CHUNK):
+            out[j:j + _CHUNK] = chunk([x[j:j + _CHUNK] for x in flat])
+        return [out]
+
+    def chunk(flat):
+        mus = []
+        for var, x, st in zip(s.inputs, flat, stacks):
+            x = var.clamp(x)
+            mu = np.empty((len(var.terms) + 1, x.size))
+            mu[-1] = 1.0                   # row used by "don't care" clauses
+            if st is None:
+                mu[:-1] = var.fuzzify(x)
+            else:
+                a, ila, d, ird = st
+                # fmin: 0 * inf at a vertical edge gives NaN -> take the other side
+                with np.errstate(invalid="ignore"):
+                    np.fmin((x - a) * ila, (d - x) * ird, out=mu[:-1])
+                np.clip(mu[:-1], 0.0, 1.0, out=mu[:-1])
+            mus.append(mu)
+        strength = None
+        for i, mu in enumerate(mus):
+            rows = np.where(ante[:, i] > 0, ante[:, i] - 1, mu.shape[0] - 1)
+            vals = mu[rows]
+            strength = vals if strength is None else t_and(strength, vals, out=strength)
+        if (weight != 1.0).any():
+            strength *= weight[:, None]
+        alpha = np.zeros((n_terms, strength.shape[1]))
+        for k, j0, j1 in spans:     # rules sorted by consequent: contiguous blocks
+            np.max(strength[j0:j1], axis=0, out=alpha[k])
+        return table.batch(alpha)
+
+    scalar = _compile_scalar(s, table, ante, weight, cons_sorted)
+    return batch, scalar
+
+
+def _group_poly(lo, hi, a, m):
+    """Scalar evaluation record of one feature group."""
+    # kind 0: lo == 0 and hi >= 1, so t = c (levels never exceed 1): a polynomial in c
+    kind = 0 if (lo == 0 and hi >= 1) else 1
+    return (kind, lo, hi, a[0], a[1], a[2], m[0], m[1], m[2], m[3])
+
+
+def _compile_scalar(s, table, ante, weight, cons):
+    """Pure-Python evaluator for scalar inputs (AND rules, trapezoidal inputs).
+
+    Per cell of the input grid (the product of the inputs' elementary
+    intervals) the rules that can fire and the centroid groups they can
+    touch are worked out once and cached, so a call only evaluates a few
+    lines and polynomials.
+    """
+    if not all(isinstance(mf, Trapezoidal) for v in s.inputs for mf in v.terms.values()):
+        return None
+    tables = []
+    for v in s.inputs:
+        knots = list(v.knots())
+        lines = []
+        mfs = list(v.terms.values())
+        for p, q in zip(knots[:-1], knots[1:]):
+            x1, x2 = p + (q - p) / 3.0, p + 2.0 * (q - p) / 3.0
+            act = []
+            for k, mf in enumerate(mfs):
+                f1, f2 = mf.scalar(x1), mf.scalar(x2)
+                if f1 > 0 or f2 > 0:
+                    slope = (f2 - f1) / (x2 - x1)
+                    act.append((k, slope, f1 - slope * x1))
+            lines.append(act)
+        tables.append((v.universe[0], v.universe[1], knots[1:-1], lines))
+    rules = [(tuple(int(j) - 1 for j in row), float(wt), int(k))
+             for row, wt, k in zip(ante, weight, cons)]
+    by_level = {}
+    for key, lo, hi, a, m in table.groups:
+        by_level.setdefault(key, []).append(_group_poly(lo, hi, a, m))
+    midpoint = table.midpoint
+    t_min = s.and_method == "min"
+    names = s.input_names
+    cache = {}
+
+    def plan(cell):
+        act = [[k for k, _, _ in tab[3][c]] for tab, c in zip(tables, cell)]
+        fired = []
+        for pos, wt, k in rules:
+            if all(j < 0 or j in a for j, a in zip(pos, act)):
+                fired.append((tuple(-1 if j < 0 else a.index(j) for j, a in zip(pos, act)),
+                              wt, k))
+        terms = sorted({k for _, _, k in fired})
+        slot = {k: n for n, k in enumerate(terms)}
+        fired = [(pos, wt, slot[k]) for pos, wt, k in fired]
+        groups = []
+        for key, polys in by_level.items():
+            if all(k in slot for k in key):
+                idx = tuple(slot[k] for k in key)
+                groups.extend((idx[0], idx[-1]) + g for g in polys)
+        out = cache[cell] = ([tab[3][c] for tab, c in zip(tables, cell)], fired,
+                             len(terms), groups)
+        return out
+
+    if len(tables) == 2 and t_min:
+        return _scalar2(tables, plan, names, midpoint)
+
+    def scalar(*xs):
+        cell = []
+        xc = []
+        for i, x in enumerate(xs):
+            lo, hi, inner, _ = tables[i]
+            if not x >= lo:
+                if x != x:
+                    raise ValueError(f"input {names[i]!r} contains NaN "
+                                     "(pass nan='propagate' to get NaN outputs instead)")
+                x = lo
+            elif x > hi:
+                x = hi
+            xc.append(x)
+            cell.append(bisect.bisect_right(inner, x))
+        cell = tuple(cell)
+        lines, fired, n_slots, groups = cache.get(cell) or plan(cell)
+        mus = []
+        for x, act in zip(xc, lines):
+            mu = []
+            for _, sl, ic in act:
+                v = sl * x + ic
+                mu.append(0.0 if v < 0.0 else (1.0 if v > 1.0 else v))
+            mus.append(mu)
+        alpha = [0.0] * n_slots
+        for pos, wt, k in fired:
+            st = 1.0
+            for j, mu in zip(pos, mus):
+                if j >= 0:
+                    v = mu[j]
+                    if t_min:
+                        if v < st:
+                            st = v
+                    else:
+                        st *= v
+            st *= wt
+            if st > alpha[k]:
+                alpha[k] = st
+        area = moment = 0.0
+        for k1, k2, kind, lo, hi, a0, a1, a2, m0, m1, m2, m3 in groups:
+            c = alpha[k1]
+            if k2 != k1 and alpha[k2] < c:
+                c = alpha[k2]
+            if c <= 0.0:
+                continue
+            if kind == 0:
+                area += c * (a1 + c * a2)
+                moment += c * (m1 + c * (m2 + c * m3))
+            else:
+                c1 = c if c < lo else lo
+                t = ((c if c < hi else hi) - lo) if c > lo else 0.0
+                area += a0 * c1 + t * (a1 + t * a2)
+                moment += m0 * c1 + t * (m1 + t * (m2 + t * m3))
+        return moment / area if area > 0.0 else midpoint
+
+    return scalar
+
+
+def _scalar2(tables, plan, names, midpoint):
+    """Two-input, min t-norm specialisation of the scalar path (all cells planned)."""
+    (lo0, hi0, inner0, lines0), (lo1, hi1, inner1, lines1) = tables
+    plans = []
+    for c0 in range(len(lines0)):
+        row = []
+        for c1 in range(len(lines1)):
+            act, fired, n_slots, groups = plan((c0, c1))
+            # a "don't care" clause (index -1) is the constant line 0 x + 1
+            line = [[(0.0, 1.0) if i < 0 else ln[i][1:] for i in range(-1, len(ln))]
+                    for ln in act]
+            rules = tuple(line[0][i + 1] + line[1][j + 1] + (wt, k) for (i, j), wt, k in fired)
+            simple = tuple((k1, a1, a2, m1, m2, m3)
+                           for k1, k2, kind, lo, hi, a0, a1, a2, m0, m1, m2, m3 in groups
+                           if k1 == k2 and kind == 0)
+            other = tuple(g for g in groups if not (g[0] == g[1] and g[2] == 0))
+            row.append((rules, n_slots, simple, other))
+        plans.append(row)
+    bisect_right = bisect.bisect_right
+
+    def scalar2(x0, x1):
+        if not x0 >= lo0:
+            if x0 != x0:
+                raise ValueError(f"input {names[0]!r} contains NaN "
+                                 "(pass nan='propagate' to get NaN outputs instead)")
+            x0 = lo0
+        elif x0 > hi0:
+            x0 = hi0
+        if not x1 >= lo1:
+            if x1 != x1:
+                raise ValueError(f"input {names[1]!r} contains NaN "
+                                 "(pass nan='propagate' to get NaN outputs instead)")
+            x1 = lo1
+        elif x1 > hi1:
+            x1 = hi1
+        rules, n_slots, simple, other = plans[bisect_right(inner0, x0)][bisect_right(inner1, x1)]
+        alpha = [0.0] * n_slots
+        for s0, i0, s1, i1, wt, k in rules:
+            a = s0 * x0 + i0
+            b = s1 * x1 + i1
+            if b < a:
+                a = b
+            a *= wt
+            if a > alpha[k]:
+                alpha[k] = a
+        area = moment = 0.0
+        for k, a1, a2, m1, m2, m3 in simple:
+            c = alpha[k]
+            area += c * (a1 + c * a2)
+            moment += c * (m1 + c * (m2 + c * m3))
+        for k1, k2, kind, lo, hi, a0, a1, a2, m0, m1, m2, m3 in other:
+            c = alpha[k1]
+            if alpha[k2] < c:
+                c = alpha[k2]
+            if c <= 0.0:
+                continue
+            if kind == 0:
+                area += c * (a1 + c * a2)
+                moment += c * (m1 + c * (m2 + c * m3))
+            else:
+                c1 = c if c < lo else lo
+                t = ((c if c < hi else hi) - lo) if c > lo else 0.0
+                area += a0 * c1 + t * (a1 + t * a2)
+                moment += m0 * c1 + t * (m1 + t * (m2 + t * m3))
+        return moment / area if area > 0.0 else midpoint
+
+    return scalar2

@@ -1,0 +1,76 @@
+"""The compiled fast paths agree with the general exact path."""
+
+import numpy as np
+import pytest
+
+from mrcontrol.fuzzy import (
+    LinguisticVariable,
+    MamdaniSystem,
+    Rule,
+    Trapezoidal,
+    Triangular,
+    evenly_spaced_triangles,
+    paper_fuzzy_system,
+)
+
+
+def _general(fis, *args):
+    """Evaluate with the fast paths switched off (general candidate-point path)."""
+    saved, fis._fast = fis._fast, (None, None)
+    try:
+        return fis.evaluate(*args)
+    finally:
+        fis._fast = saved
+
+
+def _shoulder_system():
+    e = LinguisticVariable("e", (-2, 2), {"N": Trapezoidal(-2, -2, -1, 0),
+                                           "Z": Triangular(-1, 0, 1.5),
+                                           "P": Trapezoidal(0, 1.5, 2, 2)})
+    d = evenly_spaced_triangles("d", (0, 1), ["lo", "hi"])
+    u = LinguisticVariable("u", (0, 10), {"A": Trapezoidal(-1, 0, 2, 4),
+                                           "B": Triangular(2, 5, 7),
+                                           "C": Trapezoidal(5, 8, 10, 12)})
+    rules = [Rule({"e": "N", "d": "lo"}, {"u": "A"}),
+             Rule({"e": "Z"}, {"u": "B"}, weight=0.7),
+             Rule({"e": "P", "d": "hi"}, {"u": "C"}),
+             Rule({"e": "N", "d": "hi"}, {"u": "B"})]
+    return MamdaniSystem([e, d], [u], rules)
+
+
+@pytest.mark.parametrize("make", [paper_fuzzy_system, _shoulder_system])
+def test_fast_paths_match_general_path(make):
+    fis = make()
+    assert fis._fast[0] is not None and fis.scalar_function() is not None
+    rng = np.random.default_rng(42)
+    lo0, hi0 = fis.inputs[0].universe
+    lo1, hi1 = fis.inputs[1].universe
+    a = np.concatenate([rng.uniform(lo0 - 0.5, hi0 + 0.5, 3000),
+                        fis.inputs[0].knots(), [lo0, hi0]])
+    b = np.concatenate([rng.uniform(lo1 - 0.5, hi1 + 0.5, 3000),
+                        np.resize(fis.inputs[1].knots(), a.size - 3000)])
+    ref = _general(fis, a, b)
+    # both paths are exact: they differ only by rounding (a few 1e-16)
+    np.testing.assert_allclose(fis.evaluate(a, b), ref, rtol=0, atol=1e-13)
+    scal = np.array([fis.evaluate(float(x), float(y)) for x, y in zip(a[:500], b[:500])])
+    np.testing.assert_allclose(scal, ref[:500], rtol=0, atol=1e-13)
+
+
+def test_batch_path_chunks_long_inputs():
+    fis = paper_fuzzy_system()
+    rng = np.random.default_rng(0)
+    a, b = rng.uniform(-1, 1, (2, 10000))   # longer than one chunk
+    np.testing.assert_allclose(fis.evaluate(a, b), _general(fis, a, b), rtol=0, atol=1e-13)
+
+
+def test_ineligible_systems_have_no_fast_path():
+    fis = paper_fuzzy_system()
+    for kw in ({"implication": "prod"}, {"aggregation": "sum"}, {"defuzzification": "mom"}):
+        other = MamdaniSystem(fis.inputs, fis.outputs, fis.rules, **kw)
+        assert other._fast == (None, None)
+    # three terms overlapping on one interval
+    u = LinguisticVariable("u", (0, 1), {"a": Triangular(0, 0.5, 1), "b": Triangular(0, 0.4, 1),
+                                         "c": Triangular(0, 0.6, 1)})
+    x = evenly_spaced_triangles("x", (0, 1), ["lo", "hi"])
+    rules = [Rule({"x": "lo"}, {"u": "a"}), Rule({"x": "hi"}, {"u": "b"})]
+    assert MamdaniSystem([x], [u], rules)._fast == (None, None)
