@@ -12,6 +12,7 @@ from mrcontrol.damper import (
     damper_inverse,
     hysteresis_loop,
     mr_damper,
+    plot_hysteresis,
 )
 
 RNG = np.random.default_rng(3)
@@ -142,3 +143,14 @@ def test_branch_filter_converges_on_prescribed_motion():
     assert np.all(np.diff(errors) < 0)
     assert errors[0] / errors[2] > 3.0  # 4x refinement, first-order -> ~4
     assert errors[-1] < 0.1
+
+
+def test_plot_hysteresis_draws_both_views():
+    fig, (ax_x, ax_v) = plot_hysteresis(ChoiPolynomialDamper(), 0.005, 5.0, (0.0, 2.0))
+    assert len(ax_x.lines) == len(ax_v.lines) == 2
+    x, f = ax_x.lines[1].get_data()
+    v, _ = ax_v.lines[1].get_data()
+    # Axes in mm and mm/s: the 5 Hz, +/-5 mm test spans +/-5 mm and +/-157 mm/s.
+    assert np.max(x) == pytest.approx(5.0, rel=1e-3)
+    assert np.max(v) == pytest.approx(157.08, rel=1e-3)
+    assert np.ptp(f) > 6000.0  # 2 A loop spans about -3.25 to +3.26 kN
