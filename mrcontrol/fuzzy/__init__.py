@@ -8,6 +8,7 @@ source paper's controller) and :mod:`.plotting` (figures).
 """
 
 from .defuzz import DEFUZZ_METHODS, defuzzify
+from .fis import format_fis, parse_fis, read_fis, write_fis
 from .inference import MamdaniSystem
 from .membership import Gaussian, MembershipFunction, Trapezoidal, Triangular
 from .paper import (
@@ -28,4 +29,5 @@ __all__ = [
     "DEFUZZ_METHODS", "defuzzify",
     "PAPER_INPUT_LABELS", "PAPER_OUTPUT_LABELS", "PAPER_RULE_TABLE",
     "paper_fuzzy_system", "fuzzy_controller",
+    "read_fis", "write_fis", "parse_fis", "format_fis",
 ]
