@@ -18,6 +18,7 @@ from .paper import (
                     fuzzy_controller,
                     paper_fuzzy_system,
 )
+from .plotting import plot_membership, plot_rule_table, plot_surface
 from .rules import Rule, RuleBase
 from .variables import LinguisticVariable, evenly_spaced_triangles
 
@@ -30,4 +31,5 @@ __all__ = [
     "PAPER_INPUT_LABELS", "PAPER_OUTPUT_LABELS", "PAPER_RULE_TABLE",
     "paper_fuzzy_system", "fuzzy_controller",
     "read_fis", "write_fis", "parse_fis", "format_fis",
+    "plot_membership", "plot_surface", "plot_rule_table",
 ]
