@@ -216,7 +216,8 @@ def _group_poly(lo, hi, a, m):
     """Scalar evaluation record of one feature group."""
     # kind 0: lo == 0 and hi >= 1, so t = c (levels never exceed 1): a polynomial in c
     kind = 0 if (lo == 0 and hi >= 1) else 1
-    return (kind, lo, hi, a[0], a[1], a[2], m[0], m[1], m[2], m[3])
+    # plain floats: Python arithmetic on them is faster than on numpy scalars
+    return (kind,) + tuple(float(v) for v in (lo, hi, a[0], a[1], a[2], m[0], m[1], m[2], m[3]))
 
 
 def _compile_scalar(s, table, ante, weight, cons):
@@ -241,15 +242,15 @@ def _compile_scalar(s, table, ante, weight, cons):
                 f1, f2 = mf.scalar(x1), mf.scalar(x2)
                 if f1 > 0 or f2 > 0:
                     slope = (f2 - f1) / (x2 - x1)
-                    act.append((k, slope, f1 - slope * x1))
+                    act.append((k, float(slope), float(f1 - slope * x1)))
             lines.append(act)
-        tables.append((v.universe[0], v.universe[1], knots[1:-1], lines))
+        tables.append((v.universe[0], v.universe[1], [float(k) for k in knots[1:-1]], lines))
     rules = [(tuple(int(j) - 1 for j in row), float(wt), int(k))
              for row, wt, k in zip(ante, weight, cons)]
     by_level = {}
     for key, lo, hi, a, m in table.groups:
         by_level.setdefault(key, []).append(_group_poly(lo, hi, a, m))
-    midpoint = table.midpoint
+    midpoint = float(table.midpoint)
     t_min = s.and_method == "min"
     names = s.input_names
     cache = {}
