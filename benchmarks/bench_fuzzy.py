@@ -100,69 +100,77 @@ def _per_point_loop(call, a, b, loops):
 
 def run(ns=(1, 1000, 100_000), repeats=5, seed=0, sk_point_subset=200, sk_array_subset=5000):
     """Time every library and mode; return a list of result rows (dicts)."""
-    import ferrifuzz
-    from skfuzzy import control as ctrl
-
     fis = paper_fuzzy_system()
     ff = build_ferrifuzz(fis)
     sk_sys = build_skfuzzy(fis)
-    scalar = fis.scalar_function()
     rng = np.random.default_rng(seed)
     rows = []
     for n in ns:
         a, b = rng.uniform(-1, 1, (2, n))
-        al, bl = a.tolist(), b.tolist()
-        ref = exact_reference(fis, a, b)
+        rows += _run_n(fis, ff, sk_sys, a, b, repeats, sk_point_subset, sk_array_subset)
+    return rows
 
-        def add(lib, mode, n_timed, seconds, out, ref_part):
-            rows.append({"library": lib, "mode": mode, "N": n, "timed": n_timed,
-                         "us": 1e6 * seconds / n_timed,
-                         "err": float(np.max(np.abs(np.asarray(out, float) - ref_part)))})
 
-        loops = max(1, 20000 // n)      # enough calls for a stable per-point time
-        if n == 1:
-            t, out = _best(_per_point_loop(fis.evaluate, al, bl, loops), repeats)
-            add("mrcontrol", "evaluate(x, y)", n * loops, t, out, ref)
-        else:
-            t, out = _best(lambda: fis.evaluate(a, b), repeats)
-            add("mrcontrol", "evaluate(arrays)", n, t, out, ref)
-            m = min(n, 20000)
-            t, out = _best(_per_point_loop(fis.evaluate, al[:m], bl[:m], 1), repeats)
-            add("mrcontrol", "evaluate(x, y) loop", m, t, out, ref[:m])
-        t, out = _best(_per_point_loop(scalar, al[:20000], bl[:20000], loops if n == 1 else 1),
-                       repeats)
-        add("mrcontrol", "scalar_function()", min(n, 20000) * (loops if n == 1 else 1), t,
-            out, ref[:20000])
-        cols = {fis.input_names[0]: a, fis.input_names[1]: b}
-        t, out = _best(lambda: ff.compute_batch(cols)[fis.output_names[0]], repeats)
-        add("ferrifuzz " + ferrifuzz.__version__, "compute_batch", n, t, out, ref)
+def _run_n(fis, ff, sk_sys, a, b, repeats, sk_point_subset, sk_array_subset):
+    """Result rows for one N (see :func:`run`)."""
+    import ferrifuzz
+    from skfuzzy import control as ctrl
+
+    n = a.size
+    rows = []
+    scalar = fis.scalar_function()
+    al, bl = a.tolist(), b.tolist()
+    ref = exact_reference(fis, a, b)
+
+    def add(lib, mode, n_timed, seconds, out, ref_part):
+        rows.append({"library": lib, "mode": mode, "N": n, "timed": n_timed,
+                     "us": 1e6 * seconds / n_timed,
+                     "err": float(np.max(np.abs(np.asarray(out, float) - ref_part)))})
+
+    loops = max(1, 20000 // n)      # enough calls for a stable per-point time
+    if n == 1:
+        t, out = _best(_per_point_loop(fis.evaluate, al, bl, loops), repeats)
+        add("mrcontrol", "evaluate(x, y)", n * loops, t, out, ref)
+    else:
+        t, out = _best(lambda: fis.evaluate(a, b), repeats)
+        add("mrcontrol", "evaluate(arrays)", n, t, out, ref)
         m = min(n, 20000)
-        t, out = _best(_per_point_loop(lambda x, y: ff.evaluate([x, y])[0], al[:m], bl[:m],
-                                       loops if n == 1 else 1), repeats)
-        add("ferrifuzz " + ferrifuzz.__version__, "evaluate (per point)",
-            m * (loops if n == 1 else 1), t, out, ref[:m])
-        sim = ctrl.ControlSystemSimulation(sk_sys, cache=False)
+        t, out = _best(_per_point_loop(fis.evaluate, al[:m], bl[:m], 1), repeats)
+        add("mrcontrol", "evaluate(x, y) loop", m, t, out, ref[:m])
+    t, out = _best(_per_point_loop(scalar, al[:20000], bl[:20000], loops if n == 1 else 1),
+                   repeats)
+    add("mrcontrol", "scalar_function()", min(n, 20000) * (loops if n == 1 else 1), t,
+        out, ref[:20000])
+    cols = {fis.input_names[0]: a, fis.input_names[1]: b}
+    t, out = _best(lambda: ff.compute_batch(cols)[fis.output_names[0]], repeats)
+    add("ferrifuzz " + ferrifuzz.__version__, "compute_batch", n, t, out, ref)
+    m = min(n, 20000)
+    t, out = _best(_per_point_loop(lambda x, y: ff.evaluate([x, y])[0], al[:m], bl[:m],
+                                   loops if n == 1 else 1), repeats)
+    add("ferrifuzz " + ferrifuzz.__version__, "evaluate (per point)",
+        m * (loops if n == 1 else 1), t, out, ref[:m])
+    sim = ctrl.ControlSystemSimulation(sk_sys, cache=False)
 
-        def sk_point(x, y):
-            sim.input[fis.input_names[0]] = x
-            sim.input[fis.input_names[1]] = y
-            sim.compute()
-            return sim.output[fis.output_names[0]]
+    def sk_point(x, y):
+        sim.input[fis.input_names[0]] = x
+        sim.input[fis.input_names[1]] = y
+        sim.compute()
+        return sim.output[fis.output_names[0]]
 
-        m = min(n, sk_point_subset)
-        t, out = _best(_per_point_loop(sk_point, al[:m], bl[:m], 1), max(1, repeats // 2))
-        add("scikit-fuzzy 0.5.0", "per point", m, t, out, ref[:m])
-        m = min(n, sk_array_subset)
-        sim_arr = ctrl.ControlSystemSimulation(sk_sys, cache=False)
+    m = min(n, sk_point_subset)
+    t, out = _best(_per_point_loop(sk_point, al[:m], bl[:m], 1), max(1, repeats // 2))
+    add("scikit-fuzzy 0.5.0", "per point", m, t, out, ref[:m])
+    m = min(n, sk_array_subset)
+    sim_arr = ctrl.ControlSystemSimulation(sk_sys, cache=False)
 
-        def sk_arrays():
-            sim_arr.input[fis.input_names[0]] = a[:m]
-            sim_arr.input[fis.input_names[1]] = b[:m]
-            sim_arr.compute()
-            return np.atleast_1d(sim_arr.output[fis.output_names[0]])
+    def sk_arrays():
+        sim_arr.input[fis.input_names[0]] = a[:m]
+        sim_arr.input[fis.input_names[1]] = b[:m]
+        sim_arr.compute()
+        return np.atleast_1d(sim_arr.output[fis.output_names[0]])
 
-        t, out = _best(sk_arrays, max(1, repeats // 2))
-        add("scikit-fuzzy 0.5.0", "arrays", m, t, out, ref[:m])
+    t, out = _best(sk_arrays, max(1, repeats // 2))
+    add("scikit-fuzzy 0.5.0", "arrays", m, t, out, ref[:m])
     return rows
 
 
