@@ -38,7 +38,15 @@ def _shoulder_system():
     return MamdaniSystem([e, d], [u], rules)
 
 
-@pytest.mark.parametrize("make", [paper_fuzzy_system, _shoulder_system])
+def _unused_term_system():
+    x = evenly_spaced_triangles("x", (0, 1), ["lo", "hi"])
+    z = evenly_spaced_triangles("z", (0, 1), ["lo", "hi"])
+    u = evenly_spaced_triangles("u", (-1, 1), ["A", "B", "C"])   # B is never a consequent
+    rules = [Rule({"x": "lo", "z": "hi"}, {"u": "A"}), Rule({"x": "hi"}, {"u": "C"})]
+    return MamdaniSystem([x, z], [u], rules)
+
+
+@pytest.mark.parametrize("make", [paper_fuzzy_system, _shoulder_system, _unused_term_system])
 def test_fast_paths_match_general_path(make):
     fis = make()
     assert fis._fast[0] is not None and fis.scalar_function() is not None

@@ -33,7 +33,7 @@ from .membership import Trapezoidal
 __all__ = ["compile_fast_paths"]
 
 # points per chunk of the batch path: keeps the temporaries in cache
-_CHUNK = 4096
+_CHUNK = 2048
 
 
 def _segment_features(p, q, u, w):
@@ -101,10 +101,17 @@ class _CentroidTable:
             if not sel:
                 continue
             keys = np.array([g[0] for g in sel])
+            # contiguous term indices -> slices (views) instead of gathers
+            take = []
+            for col in keys.T:
+                if (np.diff(col) == 1).all():
+                    take.append(slice(int(col[0]), int(col[-1]) + 1))
+                else:
+                    take.append(col)
             lo = np.array([g[1] for g in sel])[:, None]
             hi = np.array([g[2] for g in sel])[:, None]
             coef = np.array([[g[3] for g in sel], [g[4] for g in sel]])   # (2, G, 4)
-            self.blocks.append((keys, lo, hi, bool((lo > 0).any()),
+            self.blocks.append((take, lo, hi, bool((lo > 0).any()),
                                 bool((lo > 0).any() or (hi < 1).any()),
                                 [np.ascontiguousarray(coef[:, :, j]) for j in range(4)]))
         self.midpoint = 0.5 * (universe[0] + universe[1])
@@ -112,9 +119,8 @@ class _CentroidTable:
     def batch(self, alpha):
         """Centroid for levels ``alpha`` of shape (n_terms, N)."""
         acc = np.zeros((2, alpha.shape[1]))
-        for keys, lo, hi, use_c1, use_clip, coef in self.blocks:
-            c = alpha[keys[:, 0]] if keys.shape[1] == 1 else np.minimum(
-                alpha[keys[:, 0]], alpha[keys[:, 1]])
+        for take, lo, hi, use_c1, use_clip, coef in self.blocks:
+            c = alpha[take[0]] if len(take) == 1 else np.minimum(alpha[take[0]], alpha[take[1]])
             if use_c1:
                 acc += coef[0] @ np.minimum(c, lo)
             t = np.clip(c, lo, hi) - lo if use_clip else c
@@ -167,6 +173,7 @@ def compile_fast_paths(system):
     cons_sorted = s._cons[order, 0] - 1
     present, starts = np.unique(cons_sorted, return_index=True)
     spans = list(zip(present, starts, list(starts[1:]) + [len(cons_sorted)]))
+    absent = [k for k in range(len(s.outputs[0].terms)) if k not in set(present.tolist())]
     stacks = [_stacked_trapezoids(v) for v in s.inputs]
     ante = s._ante[order]
     weight = s._weight[order]
@@ -181,9 +188,15 @@ def compile_fast_paths(system):
             out[j:j + _CHUNK] = chunk([x[j:j + _CHUNK] for x in flat])
         return [out]
 
+    rows = [np.where(ante[:, i] > 0, ante[:, i] - 1, len(v.terms))
+            for i, v in enumerate(s.inputs)]
+    weighted = bool((weight != 1.0).any())
+    vertical = any(st is not None and (np.isinf(st[1]).any() or np.isinf(st[3]).any())
+                   for st in stacks)
+
     def chunk(flat):
-        mus = []
-        for var, x, st in zip(s.inputs, flat, stacks):
+        strength = None
+        for var, x, st, row in zip(s.inputs, flat, stacks, rows):
             x = var.clamp(x)
             mu = np.empty((len(var.terms) + 1, x.size))
             mu[-1] = 1.0                   # row used by "don't care" clauses
@@ -191,21 +204,25 @@ def compile_fast_paths(system):
                 mu[:-1] = var.fuzzify(x)
             else:
                 a, ila, d, ird = st
-                # fmin: 0 * inf at a vertical edge gives NaN -> take the other side
-                with np.errstate(invalid="ignore"):
-                    np.fmin((x - a) * ila, (d - x) * ird, out=mu[:-1])
+                if vertical:
+                    # fmin: 0 * inf at a vertical edge gives NaN -> take the other side
+                    with np.errstate(invalid="ignore"):
+                        np.fmin((x - a) * ila, (d - x) * ird, out=mu[:-1])
+                else:
+                    np.minimum((x - a) * ila, (d - x) * ird, out=mu[:-1])
                 np.clip(mu[:-1], 0.0, 1.0, out=mu[:-1])
-            mus.append(mu)
-        strength = None
-        for i, mu in enumerate(mus):
-            rows = np.where(ante[:, i] > 0, ante[:, i] - 1, mu.shape[0] - 1)
-            vals = mu[rows]
+            vals = mu.take(row, axis=0)
             strength = vals if strength is None else t_and(strength, vals, out=strength)
-        if (weight != 1.0).any():
+        if weighted:
             strength *= weight[:, None]
-        alpha = np.zeros((n_terms, strength.shape[1]))
+        alpha = np.empty((n_terms, strength.shape[1]))
         for k, j0, j1 in spans:     # rules sorted by consequent: contiguous blocks
-            np.max(strength[j0:j1], axis=0, out=alpha[k])
+            if j1 - j0 == 1:
+                alpha[k] = strength[j0]
+            else:
+                np.max(strength[j0:j1], axis=0, out=alpha[k])
+        if absent:
+            alpha[absent] = 0.0
         return table.batch(alpha)
 
     scalar = _compile_scalar(s, table, ante, weight, cons_sorted)
