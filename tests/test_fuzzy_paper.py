@@ -107,3 +107,13 @@ def test_agrees_with_scikit_fuzzy_on_a_fine_universe():
         # skfuzzy samples the output on h = 1e-4 and misses crossing kinks: its
         # error is O(h^2 * slope jump / area) ~ 1e-7; measured 1e-8
         assert sim.output["C"] == pytest.approx(fis.evaluate(vs, vrel), abs=1e-6)
+
+
+def test_controller_inside_interconnect():
+    # a pass-through block feeding the controller: the merged params must not clash
+    src = control.nlsys(None, lambda t, x, u, p: u, inputs=["a", "b"], outputs=["v_s", "v_rel"],
+                        name="src", params={"k": 1.0})
+    loop = control.interconnect([src, fuzzy_controller()], inputs=["a", "b"],
+                                outputs=["F_desired"])
+    y = loop.output(0, [], [-0.5, -1.0])
+    assert y[0] == pytest.approx(-1500 * 8.0 / 9.0, rel=1e-14)

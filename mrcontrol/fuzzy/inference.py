@@ -62,13 +62,16 @@ class MamdaniSystem:
 
     Examples
     --------
-    >>> from mrcontrol.fuzzy import RuleBase, evenly_spaced_triangles
+    >>> from mrcontrol.fuzzy import Rule, evenly_spaced_triangles
     >>> e = evenly_spaced_triangles("e", (-1, 1), ["N", "Z", "P"])
     >>> u = evenly_spaced_triangles("u", (-1, 1), ["N", "Z", "P"])
-    >>> rb = RuleBase.from_table([["P"], ["Z"], ["N"]], "e", e.labels, "e", ["N"], "u")
-    >>> fis = MamdaniSystem([e], [u], RuleBase([r for r in rb]))
-    >>> float(fis.evaluate(0.0))
+    >>> fis = MamdaniSystem([e], [u], [Rule({"e": "N"}, {"u": "P"}),
+    ...                                Rule({"e": "Z"}, {"u": "Z"}),
+    ...                                Rule({"e": "P"}, {"u": "N"})])
+    >>> fis.evaluate(0.0)
     0.0
+    >>> fis.evaluate([-1.0, 1.0]).round(4).tolist()
+    [0.6667, -0.6667]
     """
 
     def __init__(self, inputs, outputs, rules, and_method="min", or_method="max",
