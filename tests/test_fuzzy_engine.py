@@ -148,3 +148,17 @@ def test_gaussian_output_uses_grid_with_stated_accuracy():
     fine = MamdaniSystem([x], [y], rb, resolution=64001).evaluate(0.3)
     # trapezoid error with kinks ~ h^2 * slope jump: h = 5e-4 -> well below 1e-6
     assert coarse == pytest.approx(fine, abs=1e-6)
+
+
+def test_two_outputs_return_a_dict():
+    x = evenly_spaced_triangles("x", (0, 1), ["lo", "hi"])
+    y = evenly_spaced_triangles("y", (0, 1), ["lo", "hi"])
+    z = evenly_spaced_triangles("z", (-1, 1), ["n", "p"])
+    rules = [Rule({"x": "lo"}, {"y": "hi", "z": "n"}), Rule({"x": "hi"}, {"y": "lo", "z": "p"})]
+    fis = MamdaniSystem([x], [y, z], rules)
+    out = fis.evaluate(np.array([0.0, 1.0]))
+    assert set(out) == {"y", "z"}
+    # x = 0: only rule 1 fires fully -> half triangles at the universe ends, centroid 2/3 of
+    # the way to the end: y = 1 - 1/3, z = -1 + 2/3
+    np.testing.assert_allclose(out["y"], [2 / 3, 1 / 3], atol=TOL)
+    np.testing.assert_allclose(out["z"], [-1 / 3, 1 / 3], atol=TOL)

@@ -46,7 +46,38 @@ def _unused_term_system():
     return MamdaniSystem([x, z], [u], rules)
 
 
-@pytest.mark.parametrize("make", [paper_fuzzy_system, _shoulder_system, _unused_term_system])
+def _prod_tnorm_system():
+    e = evenly_spaced_triangles("e", (-1, 1), ["N", "Z", "P"])
+    u = LinguisticVariable("u", (-1, 1), {"N": Trapezoidal(-1, -1, -0.5, 0),
+                                           "Z": Triangular(-0.5, 0, 0.5),
+                                           "P": Trapezoidal(0, 0.5, 1, 1)})
+    return MamdaniSystem([e, evenly_spaced_triangles("f", (0, 1), ["a", "b"])], [u],
+                         [Rule({"e": "N"}, {"u": "P"}), Rule({"e": "Z", "f": "b"}, {"u": "Z"}),
+                          Rule({"e": "P", "f": "a"}, {"u": "N"}, weight=0.8)],
+                         and_method="prod")
+
+
+def _three_input_system():
+    v = [evenly_spaced_triangles(n, (-1, 1), ["N", "Z", "P"]) for n in ("a", "b", "c")]
+    u = evenly_spaced_triangles("u", (-1, 1), ["N", "Z", "P"])
+    rules = [Rule({"a": i, "b": j, "c": k}, {"u": ["N", "Z", "P"][(n + m + o) % 3]})
+             for n, i in enumerate("NZP") for m, j in enumerate("NZP")
+             for o, k in enumerate("NZP")]
+    return MamdaniSystem(v, [u], rules)
+
+
+def test_generic_scalar_path_three_inputs():
+    fis = _three_input_system()
+    rng = np.random.default_rng(9)
+    x = rng.uniform(-1.2, 1.2, (3, 300))
+    ref = _general(fis, *x)
+    np.testing.assert_allclose(fis.evaluate(*x), ref, rtol=0, atol=1e-13)
+    scal = [fis.evaluate(*map(float, col)) for col in x.T]
+    np.testing.assert_allclose(scal, ref, rtol=0, atol=1e-13)
+
+
+@pytest.mark.parametrize("make", [paper_fuzzy_system, _shoulder_system, _unused_term_system,
+                                  _prod_tnorm_system])
 def test_fast_paths_match_general_path(make):
     fis = make()
     assert fis._fast[0] is not None and fis.scalar_function() is not None

@@ -154,6 +154,9 @@ class Triangular(Trapezoidal):
     fis_type = "trimf"
 
     def __init__(self, a, b, c):
+        a, b, c = (_check_finite(n, v) for n, v in zip("abc", (a, b, c)))
+        if not (a <= b <= c and a < c):
+            raise ValueError(f"breakpoints must satisfy a <= b <= c and a < c, got {(a, b, c)}")
         super().__init__(a, b, b, c)
         self.params = (self._abcd[0], self._abcd[1], self._abcd[3])
 
