@@ -162,3 +162,16 @@ def test_two_outputs_return_a_dict():
     # the way to the end: y = 1 - 1/3, z = -1 + 2/3
     np.testing.assert_allclose(out["y"], [2 / 3, 1 / 3], atol=TOL)
     np.testing.assert_allclose(out["z"], [-1 / 3, 1 / 3], atol=TOL)
+
+
+def test_shoulders_at_and_beyond_the_universe_edges():
+    # vertical edges exactly on the universe ends: at x = lo the 'lo' shoulder is 1, so the
+    # output is the centroid of the half triangle 'lo' of y: 1/3 (2/3 at the other end)
+    x = LinguisticVariable("x", (0, 1), {"lo": Trapezoidal(0, 0, 0.2, 0.6),
+                                         "hi": Trapezoidal(0.4, 0.8, 1, 1)})
+    y = evenly_spaced_triangles("y", (0, 1), ["lo", "hi"])
+    fis = MamdaniSystem([x], [y], [Rule({"x": "lo"}, {"y": "lo"}), Rule({"x": "hi"}, {"y": "hi"})])
+    for v, expected in ((0.0, 1 / 3), (-1e-300, 1 / 3), (-5.0, 1 / 3),
+                        (1.0, 2 / 3), (1.0 + 1e-15, 2 / 3), (7.0, 2 / 3)):
+        assert fis.evaluate(v) == pytest.approx(expected, abs=TOL)
+        assert fis.evaluate(np.array([v]))[0] == pytest.approx(expected, abs=TOL)
