@@ -95,7 +95,10 @@ class _CentroidTable:
             g[1] += sign * np.array(moment)
         self.groups = [(key, lo, hi, tuple(a), tuple(m))
                        for (key, lo, hi), (a, m) in groups.items()]
-        self.blocks = []
+        # Two blocks (single-term and two-term levels); each writes its feature rows
+        # [min(c, lo)] (only if some lo > 0), t, t^2, t^3 into one buffer, and a single
+        # matrix product with the stacked coefficients gives area and moment.
+        self.blocks, cols, row = [], [], 0
         for size in (1, 2):
             sel = [g for g in self.groups if len(g[0]) == size]
             if not sel:
@@ -111,24 +114,40 @@ class _CentroidTable:
             lo = np.array([g[1] for g in sel])[:, None]
             hi = np.array([g[2] for g in sel])[:, None]
             coef = np.array([[g[3] for g in sel], [g[4] for g in sel]])   # (2, G, 4)
-            self.blocks.append((take, lo, hi, bool((lo > 0).any()),
-                                bool((lo > 0).any() or (hi < 1).any()),
-                                [np.ascontiguousarray(coef[:, :, j]) for j in range(4)]))
+            use_c1 = bool((lo > 0).any())
+            feats = ([0] if use_c1 else []) + [1, 2, 3]
+            n = len(sel)
+            self.blocks.append((take, lo, hi, use_c1, bool(use_c1 or (hi < 1).any()),
+                                row, n))
+            cols.extend(coef[:, :, j] for j in feats)
+            row += n * len(feats)
+        self.coef = np.ascontiguousarray(np.concatenate(cols, axis=1))
+        self.n_features = row
         self.midpoint = 0.5 * (universe[0] + universe[1])
 
     def batch(self, alpha):
         """Centroid for levels ``alpha`` of shape (n_terms, N)."""
-        acc = np.zeros((2, alpha.shape[1]))
-        for take, lo, hi, use_c1, use_clip, coef in self.blocks:
-            c = alpha[take[0]] if len(take) == 1 else np.minimum(alpha[take[0]], alpha[take[1]])
+        feat = np.empty((self.n_features, alpha.shape[1]))
+        for take, lo, hi, use_c1, use_clip, r, n in self.blocks:
             if use_c1:
-                acc += coef[0] @ np.minimum(c, lo)
-            t = np.clip(c, lo, hi) - lo if use_clip else c
-            t2 = t * t
-            acc += coef[1] @ t
-            acc += coef[2] @ t2
-            acc += coef[3] @ (t2 * t)
-        area, moment = acc
+                c1 = feat[r:r + n]
+                r += n
+            t = feat[r:r + n]
+            if len(take) == 1:
+                c = alpha[take[0]]
+            else:
+                c = np.minimum(alpha[take[0]], alpha[take[1]], out=t)
+            if use_c1:
+                np.minimum(c, lo, out=c1)
+            if use_clip:
+                np.clip(c, lo, hi, out=t)
+                if use_c1:
+                    t -= lo
+            elif c is not t:
+                t[...] = c
+            np.multiply(t, t, out=feat[r + n:r + 2 * n])
+            np.multiply(feat[r + n:r + 2 * n], t, out=feat[r + 2 * n:r + 3 * n])
+        area, moment = self.coef @ feat
         empty = ~(area > 0)
         return np.where(empty, self.midpoint, moment / np.where(empty, 1.0, area))
 
