@@ -90,6 +90,11 @@ def test_shapes_scalar_and_kwargs():
         fis.evaluate(a=0.3)
     with pytest.raises(TypeError, match="inputs"):
         fis.evaluate(0.3)
+    with pytest.raises(TypeError, match="real numbers"):
+        fis.evaluate("a", 0.3)
+    with pytest.raises(ValueError, match="broadcast"):
+        fis.evaluate(np.zeros(3), np.zeros(4))
+    assert fis.evaluate(np.array([]), np.array([])).shape == (0,)
 
 
 def test_nan_raises_unless_propagated():

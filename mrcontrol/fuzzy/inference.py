@@ -131,9 +131,14 @@ class MamdaniSystem:
             raise TypeError(f"expected {len(self.inputs)} inputs {self.input_names}, "
                             f"got {len(args)}")
         try:
-            arrays = np.broadcast_arrays(*[np.asarray(a, dtype=float) for a in args])
+            arrays = [np.asarray(a, dtype=float) for a in args]
         except (TypeError, ValueError) as exc:
-            raise TypeError(f"inputs must be real array-likes that broadcast: {exc}") from None
+            raise TypeError(f"inputs must be real numbers or arrays: {exc}") from None
+        try:
+            arrays = np.broadcast_arrays(*arrays)
+        except ValueError:
+            raise ValueError(f"input shapes {[a.shape for a in arrays]} do not broadcast "
+                             f"(inputs {self.input_names})") from None
         bad = np.zeros(arrays[0].shape, bool)
         for name, a in zip(self.input_names, arrays):
             nan_mask = np.isnan(a)
@@ -267,7 +272,9 @@ class MamdaniSystem:
                 for a, v in zip(arrays, self.inputs)]
         results = {}
         batch = self._batch_path(method)
-        if batch is not None:
+        if flat[0].size == 0:
+            values = [np.empty(0) for _ in self.outputs]
+        elif batch is not None:
             values = batch(flat)
         else:
             strength = self._fire(flat)
