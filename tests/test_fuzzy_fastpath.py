@@ -113,3 +113,20 @@ def test_ineligible_systems_have_no_fast_path():
     x = evenly_spaced_triangles("x", (0, 1), ["lo", "hi"])
     rules = [Rule({"x": "lo"}, {"u": "a"}), Rule({"x": "hi"}, {"u": "b"})]
     assert MamdaniSystem([x], [u], rules)._fast == (None, None)
+
+
+@pytest.mark.parametrize("n_inputs", [2, 3])
+def test_scalar_path_exactly_on_interior_vertical_edges(n_inputs):
+    # interior vertical edges at 0.4 and 0.6: the value at the edge is the top (1)
+    e = LinguisticVariable("e", (0, 1), {"lo": Trapezoidal(0, 0, 0.4, 0.4),
+                                         "mid": Trapezoidal(0.2, 0.4, 0.6, 0.8),
+                                         "hi": Trapezoidal(0.6, 0.6, 1, 1)})
+    others = [evenly_spaced_triangles(n, (0, 1), ["a", "b"]) for n in "fg"[:n_inputs - 1]]
+    u = evenly_spaced_triangles("u", (0, 1), ["A", "B", "C"])
+    rules = [Rule({"e": lab, others[0].name: "a"}, {"u": out})
+             for lab, out in (("lo", "A"), ("mid", "B"), ("hi", "C"))]
+    fis = MamdaniSystem([e] + others, [u], rules)
+    for x in (0.4, 0.6, 0.4000000001, 0.3999999999):
+        args = [x] + [0.3] * (n_inputs - 1)
+        assert fis.evaluate(*args) == pytest.approx(
+            fis.evaluate(*[np.array([v]) for v in args])[0], abs=1e-13)

@@ -266,7 +266,7 @@ def _compile_scalar(s, table, ante, weight, cons):
     """
     if not all(isinstance(mf, Trapezoidal) for v in s.inputs for mf in v.terms.values()):
         return None
-    tables = []
+    tables, jumps = [], []
     for v in s.inputs:
         knots = list(v.knots())
         lines = []
@@ -281,6 +281,9 @@ def _compile_scalar(s, table, ante, weight, cons):
                     act.append((k, float(slope), float(f1 - slope * x1)))
             lines.append(act)
         tables.append((v.universe[0], v.universe[1], [float(k) for k in knots[1:-1]], lines))
+        lo, hi = v.universe
+        jumps.append(frozenset(float(e) for mf in mfs for e, (l0, r0) in _vertical_edges(mf)
+                               if lo < e < hi))
     rules = [(tuple(int(j) - 1 for j in row), float(wt), int(k))
              for row, wt, k in zip(ante, weight, cons)]
     by_level = {}
@@ -290,6 +293,11 @@ def _compile_scalar(s, table, ante, weight, cons):
     t_min = s.and_method == "min"
     names = s.input_names
     cache = {}
+
+    def fallback(*xs):
+        # exactly on an interior vertical edge: the value there is the edge's top (as in
+        # MATLAB), which the per-interval lines do not give; use the array path
+        return float(s._fast[0]([np.array([x], dtype=float) for x in xs])[0][0])
 
     def plan(cell):
         act = [[k for k, _, _ in tab[3][c]] for tab, c in zip(tables, cell)]
@@ -311,7 +319,7 @@ def _compile_scalar(s, table, ante, weight, cons):
         return out
 
     if len(tables) == 2 and t_min:
-        return _scalar2(tables, plan, names, midpoint)
+        return _scalar2(tables, plan, names, midpoint, jumps, fallback)
 
     def scalar(*xs):
         cell = []
@@ -328,6 +336,8 @@ def _compile_scalar(s, table, ante, weight, cons):
             xc.append(x)
             cell.append(bisect.bisect_right(inner, x))
         cell = tuple(cell)
+        if any(x in jump for x, jump in zip(xc, jumps)):
+            return fallback(*xc)
         lines, fired, n_slots, groups = cache.get(cell) or plan(cell)
         mus = []
         for x, act in zip(xc, lines):
@@ -370,7 +380,13 @@ def _compile_scalar(s, table, ante, weight, cons):
     return scalar
 
 
-def _scalar2(tables, plan, names, midpoint):
+def _vertical_edges(mf):
+    """Interior vertical edges ``(x, (left, right))`` of a trapezoid or triangle."""
+    a, b, c, d = mf._abcd
+    return ([(a, (0.0, 1.0))] if a == b else []) + ([(d, (1.0, 0.0))] if c == d else [])
+
+
+def _scalar2(tables, plan, names, midpoint, jumps, fallback):
     """Two-input, min t-norm specialisation of the scalar path (all cells planned)."""
     (lo0, hi0, inner0, lines0), (lo1, hi1, inner1, lines1) = tables
     plans = []
@@ -389,6 +405,7 @@ def _scalar2(tables, plan, names, midpoint):
             row.append((rules, n_slots, simple, other))
         plans.append(row)
     bisect_right = bisect.bisect_right
+    jump0, jump1 = jumps
 
     def scalar2(x0, x1):
         if not x0 >= lo0:
@@ -405,6 +422,8 @@ def _scalar2(tables, plan, names, midpoint):
             x1 = lo1
         elif x1 > hi1:
             x1 = hi1
+        if (jump0 and x0 in jump0) or (jump1 and x1 in jump1):
+            return fallback(x0, x1)
         rules, n_slots, simple, other = plans[bisect_right(inner0, x0)][bisect_right(inner1, x1)]
         alpha = [0.0] * n_slots
         for s0, i0, s1, i1, wt, k in rules:
