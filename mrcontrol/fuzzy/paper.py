@@ -17,8 +17,9 @@ scaling (Fig. 4 is a picture).  The defaults chosen here:
 * ``C`` is read as the desired force on the sprung mass, positive up, of
   ``C * force_scale`` with ``force_scale = 1500`` N.
 
-These reproduce the paper's Table 3 improvements to about 2 percentage points
-(see the project's domain notes); they are a plausible design, not the paper's.
+The project's domain notes report that this design lands within about 2 percentage
+points of the paper's Table 3 improvements (not checked by this subpackage's tests); it
+is a plausible design, not the paper's.
 """
 
 import control
