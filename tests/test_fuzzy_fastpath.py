@@ -74,6 +74,8 @@ def test_generic_scalar_path_three_inputs():
     np.testing.assert_allclose(fis.evaluate(*x), ref, rtol=0, atol=1e-13)
     scal = [fis.evaluate(*map(float, col)) for col in x.T]
     np.testing.assert_allclose(scal, ref, rtol=0, atol=1e-13)
+    with pytest.raises(ValueError, match="'b' contains NaN"):
+        fis.evaluate(0.1, float("nan"), 0.2)
 
 
 @pytest.mark.parametrize("make", [paper_fuzzy_system, _shoulder_system, _unused_term_system,

@@ -328,8 +328,7 @@ def _compile_scalar(s, table, ante, weight, cons):
             lo, hi, inner, _ = tables[i]
             if not x >= lo:
                 if x != x:
-                    raise ValueError(f"input {names[i]!r} contains NaN "
-                                     "(pass nan='propagate' to get NaN outputs instead)")
+                    raise _nan_error(names[i])
                 x = lo
             elif x > hi:
                 x = hi
@@ -360,24 +359,34 @@ def _compile_scalar(s, table, ante, weight, cons):
             st *= wt
             if st > alpha[k]:
                 alpha[k] = st
-        area = moment = 0.0
-        for k1, k2, kind, lo, hi, a0, a1, a2, m0, m1, m2, m3 in groups:
-            c = alpha[k1]
-            if k2 != k1 and alpha[k2] < c:
-                c = alpha[k2]
-            if c <= 0.0:
-                continue
-            if kind == 0:
-                area += c * (a1 + c * a2)
-                moment += c * (m1 + c * (m2 + c * m3))
-            else:
-                c1 = c if c < lo else lo
-                t = ((c if c < hi else hi) - lo) if c > lo else 0.0
-                area += a0 * c1 + t * (a1 + t * a2)
-                moment += m0 * c1 + t * (m1 + t * (m2 + t * m3))
+        area, moment = _group_sums(alpha, groups, 0.0, 0.0)
         return moment / area if area > 0.0 else midpoint
 
     return scalar
+
+
+def _nan_error(name):
+    return ValueError(f"input {name!r} contains NaN "
+                      "(pass nan='propagate' to get NaN outputs instead)")
+
+
+def _group_sums(alpha, groups, area, moment):
+    """Add the capped-segment groups' area and moment at levels `alpha` (scalar path)."""
+    for k1, k2, kind, lo, hi, a0, a1, a2, m0, m1, m2, m3 in groups:
+        c = alpha[k1]
+        if alpha[k2] < c:
+            c = alpha[k2]
+        if c <= 0.0:
+            continue
+        if kind == 0:
+            area += c * (a1 + c * a2)
+            moment += c * (m1 + c * (m2 + c * m3))
+        else:
+            c1 = c if c < lo else lo
+            t = ((c if c < hi else hi) - lo) if c > lo else 0.0
+            area += a0 * c1 + t * (a1 + t * a2)
+            moment += m0 * c1 + t * (m1 + t * (m2 + t * m3))
+    return area, moment
 
 
 def _vertical_edges(mf):
@@ -410,15 +419,13 @@ def _scalar2(tables, plan, names, midpoint, jumps, fallback):
     def scalar2(x0, x1):
         if not x0 >= lo0:
             if x0 != x0:
-                raise ValueError(f"input {names[0]!r} contains NaN "
-                                 "(pass nan='propagate' to get NaN outputs instead)")
+                raise _nan_error(names[0])
             x0 = lo0
         elif x0 > hi0:
             x0 = hi0
         if not x1 >= lo1:
             if x1 != x1:
-                raise ValueError(f"input {names[1]!r} contains NaN "
-                                 "(pass nan='propagate' to get NaN outputs instead)")
+                raise _nan_error(names[1])
             x1 = lo1
         elif x1 > hi1:
             x1 = hi1
@@ -439,20 +446,8 @@ def _scalar2(tables, plan, names, midpoint, jumps, fallback):
             c = alpha[k]
             area += c * (a1 + c * a2)
             moment += c * (m1 + c * (m2 + c * m3))
-        for k1, k2, kind, lo, hi, a0, a1, a2, m0, m1, m2, m3 in other:
-            c = alpha[k1]
-            if alpha[k2] < c:
-                c = alpha[k2]
-            if c <= 0.0:
-                continue
-            if kind == 0:
-                area += c * (a1 + c * a2)
-                moment += c * (m1 + c * (m2 + c * m3))
-            else:
-                c1 = c if c < lo else lo
-                t = ((c if c < hi else hi) - lo) if c > lo else 0.0
-                area += a0 * c1 + t * (a1 + t * a2)
-                moment += m0 * c1 + t * (m1 + t * (m2 + t * m3))
+        if other:
+            area, moment = _group_sums(alpha, other, area, moment)
         return moment / area if area > 0.0 else midpoint
 
     return scalar2
