@@ -22,7 +22,7 @@ def test_membership_shapes_and_values():
     x = np.array([[-2.0, -0.5], [1.0, 2.0]])
     assert tri(x).shape == (2, 2)
     assert tri(x).tolist() == [[0.0, 0.5], [0.5, 0.0]]
-    assert tri.scalar(1.0) == 0.5
+    assert tri(1.0) == 0.5
     trap = Trapezoidal(0, 1, 2, 4)
     assert trap([0.5, 1.5, 3.0]).tolist() == [0.5, 1.0, 0.5]
     shoulder = Trapezoidal(0, 0, 1, 2)   # left shoulder: vertical edge at 0

@@ -152,18 +152,6 @@ class _CentroidTable:
         return np.where(empty, self.midpoint, moment / np.where(empty, 1.0, area))
 
 
-def _stacked_trapezoids(var):
-    """Parameters for vectorised evaluation of all terms of an input at once."""
-    if not all(isinstance(mf, Trapezoidal) for mf in var.terms.values()):
-        return None
-    abcd = np.array([mf._abcd for mf in var.terms.values()])
-    a, b, c, d = abcd.T
-    with np.errstate(divide="ignore"):
-        ila = np.where(b > a, 1.0 / np.where(b > a, b - a, 1.0), np.inf)
-        ird = np.where(d > c, 1.0 / np.where(d > c, d - c, 1.0), np.inf)
-    return a[:, None], ila[:, None], d[:, None], ird[:, None]
-
-
 def compile_fast_paths(system):
     """Fast batch and scalar evaluators for an eligible system.
 
@@ -188,15 +176,17 @@ def compile_fast_paths(system):
         return None, None
     table = _CentroidTable(segs, s.outputs[0].universe)
     n_terms = len(s.outputs[0].terms)
-    order = np.argsort(s._cons[:, 0], kind="stable")
-    cons_sorted = s._cons[order, 0] - 1
-    present, starts = np.unique(cons_sorted, return_index=True)
-    spans = list(zip(present, starts, list(starts[1:]) + [len(cons_sorted)]))
-    absent = [k for k in range(len(s.outputs[0].terms)) if k not in set(present.tolist())]
-    stacks = [_stacked_trapezoids(v) for v in s.inputs]
-    ante = s._ante[order]
-    weight = s._weight[order]
-    t_and = np.minimum if s.and_method == "min" else np.multiply
+    terms = s._reduce[0][2]
+    full = np.array_equal(terms, np.arange(n_terms))
+
+    def chunk(flat):
+        # the system's own firing and reduction, then the capped-segment centroid
+        levels = s._pieces(s._fire(flat), 0)[1]
+        if not full:
+            alpha = np.zeros((n_terms, levels.shape[1]))
+            alpha[terms] = levels
+            levels = alpha
+        return table.batch(levels)
 
     def batch(flat):
         n = flat[0].size
@@ -207,45 +197,7 @@ def compile_fast_paths(system):
             out[j:j + _CHUNK] = chunk([x[j:j + _CHUNK] for x in flat])
         return [out]
 
-    rows = [np.where(ante[:, i] > 0, ante[:, i] - 1, len(v.terms))
-            for i, v in enumerate(s.inputs)]
-    weighted = bool((weight != 1.0).any())
-    vertical = any(st is not None and (np.isinf(st[1]).any() or np.isinf(st[3]).any())
-                   for st in stacks)
-
-    def chunk(flat):
-        strength = None
-        for var, x, st, row in zip(s.inputs, flat, stacks, rows):
-            x = var.clamp(x)
-            mu = np.empty((len(var.terms) + 1, x.size))
-            mu[-1] = 1.0                   # row used by "don't care" clauses
-            if st is None:
-                mu[:-1] = var.fuzzify(x)
-            else:
-                a, ila, d, ird = st
-                if vertical:
-                    # fmin: 0 * inf at a vertical edge gives NaN -> take the other side
-                    with np.errstate(invalid="ignore"):
-                        np.fmin((x - a) * ila, (d - x) * ird, out=mu[:-1])
-                else:
-                    np.minimum((x - a) * ila, (d - x) * ird, out=mu[:-1])
-                np.clip(mu[:-1], 0.0, 1.0, out=mu[:-1])
-            vals = mu.take(row, axis=0)
-            strength = vals if strength is None else t_and(strength, vals, out=strength)
-        if weighted:
-            strength *= weight[:, None]
-        alpha = np.empty((n_terms, strength.shape[1]))
-        for k, j0, j1 in spans:     # rules sorted by consequent: contiguous blocks
-            if j1 - j0 == 1:
-                alpha[k] = strength[j0]
-            else:
-                np.max(strength[j0:j1], axis=0, out=alpha[k])
-        if absent:
-            alpha[absent] = 0.0
-        return table.batch(alpha)
-
-    scalar = _compile_scalar(s, table, ante, weight, cons_sorted)
-    return batch, scalar
+    return batch, _compile_scalar(s, table)
 
 
 def _group_poly(lo, hi, a, m):
@@ -256,7 +208,7 @@ def _group_poly(lo, hi, a, m):
     return (kind,) + tuple(float(v) for v in (lo, hi, a[0], a[1], a[2], m[0], m[1], m[2], m[3]))
 
 
-def _compile_scalar(s, table, ante, weight, cons):
+def _compile_scalar(s, table):
     """Pure-Python evaluator for scalar inputs (AND rules, trapezoidal inputs).
 
     Per cell of the input grid (the product of the inputs' elementary
@@ -268,24 +220,18 @@ def _compile_scalar(s, table, ante, weight, cons):
         return None
     tables, jumps = [], []
     for v in s.inputs:
-        knots = list(v.knots())
-        lines = []
-        mfs = list(v.terms.values())
-        for p, q in zip(knots[:-1], knots[1:]):
-            x1, x2 = p + (q - p) / 3.0, p + 2.0 * (q - p) / 3.0
-            act = []
-            for k, mf in enumerate(mfs):
-                f1, f2 = mf.scalar(x1), mf.scalar(x2)
-                if f1 > 0 or f2 > 0:
-                    slope = (f2 - f1) / (x2 - x1)
-                    act.append((k, float(slope), float(f1 - slope * x1)))
-            lines.append(act)
+        knots, u, w = v.interval_lines()
+        slope = (w - u) / np.diff(knots)
+        intercept = u - slope * knots[:-1]
+        lines = [[(k, float(slope[k, i]), float(intercept[k, i]))
+                  for k in range(u.shape[0]) if u[k, i] > 0 or w[k, i] > 0]
+                 for i in range(u.shape[1])]
         tables.append((v.universe[0], v.universe[1], [float(k) for k in knots[1:-1]], lines))
         lo, hi = v.universe
-        jumps.append(frozenset(float(e) for mf in mfs for e, (l0, r0) in _vertical_edges(mf)
-                               if lo < e < hi))
-    rules = [(tuple(int(j) - 1 for j in row), float(wt), int(k))
-             for row, wt, k in zip(ante, weight, cons)]
+        jumps.append(frozenset(float(e) for mf in v.terms.values()
+                               for e in _vertical_edges(mf) if lo < e < hi))
+    rules = [(tuple(int(j) - 1 for j in row), float(wt), int(k) - 1)
+             for row, wt, k in zip(s._ante, s._weight, s._cons[:, 0])]
     by_level = {}
     for key, lo, hi, a, m in table.groups:
         by_level.setdefault(key, []).append(_group_poly(lo, hi, a, m))
@@ -390,9 +336,9 @@ def _group_sums(alpha, groups, area, moment):
 
 
 def _vertical_edges(mf):
-    """Interior vertical edges ``(x, (left, right))`` of a trapezoid or triangle."""
+    """Positions of the vertical edges of a trapezoid or triangle."""
     a, b, c, d = mf._abcd
-    return ([(a, (0.0, 1.0))] if a == b else []) + ([(d, (1.0, 0.0))] if c == d else [])
+    return ([a] if a == b else []) + ([d] if c == d else [])
 
 
 def _scalar2(tables, plan, names, midpoint, jumps, fallback):

@@ -63,23 +63,8 @@ class OutputGeometry:
     """
 
     def __init__(self, variable):
-        if not variable.piecewise_linear:
-            raise ValueError(f"variable {variable.name!r} has non piecewise-linear terms")
-        knots = variable.knots()
+        knots, self.u, self.w = variable.interval_lines()
         self.p, self.q = knots[:-1], knots[1:]
-        h = self.q - self.p
-        # Two interior points of each interval determine the term's line there
-        # (the term is linear on the open interval, even next to a vertical edge).
-        x1, x2 = self.p + h / 3.0, self.p + 2.0 * h / 3.0
-        mfs = list(variable.terms.values())
-        f1 = np.array([mf(x1) for mf in mfs])
-        f2 = np.array([mf(x2) for mf in mfs])
-        u, w = 2.0 * f1 - f2, 2.0 * f2 - f1
-        # snap the rounding of the extrapolation (a few 1e-16) onto 0 and 1
-        for v in (u, w):
-            v[np.abs(v) < 1e-12] = 0.0
-            v[np.abs(v - 1.0) < 1e-12] = 1.0
-        self.u, self.w = np.maximum(u, 0.0), np.maximum(w, 0.0)
 
 
 def _safe_div(num, den):

@@ -22,6 +22,11 @@ def _choice(name, value, accepted):
     return value
 
 
+def _probor(p, q, out=None):
+    """Probabilistic OR ``p + q - p q``."""
+    return np.subtract(p + q, p * q, out=out)
+
+
 class MamdaniSystem:
     """A Mamdani fuzzy inference system.
 
@@ -102,6 +107,8 @@ class MamdaniSystem:
         self._geometry = [OutputGeometry(v) if v.piecewise_linear else None
                           for v in self.outputs]
         self._n_inputs = len(self.inputs)
+        self._weighted = bool((self._weight != 1.0).any())
+        self._compile_firing()
         self._fast = compile_fast_paths(self)
 
     # ------------------------------------------------------------------ inputs
@@ -166,39 +173,62 @@ class MamdaniSystem:
         flat = [a.reshape(-1) for a in arrays]
         return self._fire(flat).reshape((len(self.rules),) + shape)
 
-    def _fire(self, flat):
-        n = flat[0].size
-        strength = np.empty((len(self.rules), n))
-        and_ = np.minimum if self.and_method == "min" else np.multiply
-        or_ = np.maximum if self.or_method == "max" else (lambda p, q: p + q - p * q)
-        groups = [(~self._is_or, and_, 1.0), (self._is_or, or_, 0.0)]
-        for var, x, col in zip(self.inputs, flat, self._ante.T):
-            mu = var.fuzzify(x)
-            ext = np.concatenate([mu, 1.0 - mu, np.ones((1, n)), np.zeros((1, n))])
+    def _compile_firing(self):
+        """Row indices for :meth:`_fire` and reduction lists for :meth:`_pieces`."""
+        and_idx, or_idx = np.flatnonzero(~self._is_or), np.flatnonzero(self._is_or)
+        self._groups = [(g, op) for g, op in ((and_idx, self.and_method), (or_idx, "or"))
+                        if g.size]
+        self._firing = []
+        for var, col in zip(self.inputs, self._ante.T):
             k = len(var.terms)
-            row = np.where(col > 0, col - 1, np.where(col < 0, -col - 1 + k, 0))
-            for mask, op, neutral in groups:
-                sel = np.flatnonzero(mask)
-                if sel.size == 0:
-                    continue
-                rows = np.where(col[sel] == 0, 2 * k if neutral == 1.0 else 2 * k + 1, row[sel])
-                vals = ext[rows]
-                if var is self.inputs[0]:
-                    strength[sel] = vals
+            neg = bool((col < 0).any())
+            # rows of the extended array: mu, [1 - mu], ones (AND don't care), zeros (OR)
+            ones = 2 * k if neg else k
+            row = np.where(col > 0, col - 1, np.where(col < 0, -col - 1 + k, ones))
+            rows = [np.where(col[g] == 0, ones if op != "or" else ones + 1, row[g])
+                    for g, op in self._groups]
+            self._firing.append((neg, ones, rows))
+        self._reduce = []
+        for cons in self._cons.T:
+            used = np.flatnonzero(cons > 0)
+            terms = np.unique(cons[used]) - 1
+            self._reduce.append((used, cons[used] - 1, terms,
+                                 [used[cons[used] == k + 1] for k in terms]))
+
+    def _fire(self, flat):
+        """Firing strengths, shape (n_rules, N), of flat input arrays."""
+        n = flat[0].size
+        ops = {"min": np.minimum, "prod": np.multiply,
+               "or": np.maximum if self.or_method == "max" else _probor}
+        single = len(self._groups) == 1
+        strength = np.empty((len(self.rules), n)) if not single else None
+        for i, (var, x, (neg, ones, rows)) in enumerate(zip(self.inputs, flat, self._firing)):
+            k = len(var.terms)
+            ext = np.empty((ones + 2, n))
+            var.fuzzify(x, out=ext[:k])
+            if neg:
+                np.subtract(1.0, ext[:k], out=ext[k:ones])
+            ext[ones] = 1.0
+            ext[ones + 1] = 0.0
+            for (sel, op), r in zip(self._groups, rows):
+                vals = ext.take(r, axis=0)
+                if single:
+                    strength = vals if i == 0 else ops[op](strength, vals, out=strength)
                 else:
-                    strength[sel] = op(strength[sel], vals)
-        return strength * self._weight[:, None]
+                    strength[sel] = vals if i == 0 else ops[op](strength[sel], vals)
+        if self._weighted:
+            strength *= self._weight[:, None]
+        return strength
 
     def _pieces(self, strength, o):
         """Term indices and levels of the implied sets of output `o`."""
-        cons = self._cons[:, o]
-        used = np.flatnonzero(cons > 0)
+        used, cons, terms, per_term = self._reduce[o]
         if self.aggregation == "sum" and self.implication == "min":
-            return cons[used] - 1, strength[used]
-        terms = np.unique(cons[used]) - 1
+            return cons, strength[used]
         red = np.maximum if self.aggregation == "max" else np.add
-        levels = np.stack([red.reduce(strength[used[cons[used] == k + 1]], axis=0)
-                           for k in terms])
+        levels = np.empty((len(terms), strength.shape[1]))
+        for j, idx in enumerate(per_term):
+            red.reduce(strength.take(idx, axis=0), axis=0, out=levels[j])
         return terms, levels
 
     def aggregated_set(self, *args, output=None, **kwargs):

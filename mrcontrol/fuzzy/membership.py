@@ -13,6 +13,26 @@ import numpy as np
 __all__ = ["MembershipFunction", "Triangular", "Trapezoidal", "Gaussian"]
 
 
+def _trapezoid_values(x, a, ila, d, ird, out=None):
+    """Trapezoid memberships ``clip(min((x - a) ila, (d - x) ird), 0, 1)``.
+
+    Shared by :class:`Trapezoidal` (scalar parameters) and
+    :meth:`LinguisticVariable.fuzzify` (parameters stacked as ``(n_terms, 1)``
+    columns, all terms at once).  ``ila = 1 / (b - a)`` and ``ird = 1 / (d - c)``
+    are ``inf`` at a vertical edge: there ``0 * inf`` is NaN, which ``fmin``
+    skips, so the value at the edge is the other side's (1 on a plateau).
+    """
+    with np.errstate(invalid="ignore"):
+        mu = np.fmin((x - a) * ila, (d - x) * ird, out=out)
+    if out is None:
+        return np.clip(mu, 0.0, 1.0)        # also for 0-d input (fmin gives a scalar)
+    return np.clip(mu, 0.0, 1.0, out=mu)
+
+
+def _inverse_width(lo, hi):
+    return 1.0 / (hi - lo) if hi > lo else math.inf
+
+
 def _check_finite(name, value):
     try:
         value = float(value)
@@ -102,24 +122,11 @@ class Trapezoidal(MembershipFunction):
             raise ValueError("a trapezoid needs a < d (zero width)")
         self.params = (a, b, c, d)
         self._abcd = (a, b, c, d)
+        #: ``(a, 1 / (b - a), d, 1 / (d - c))`` as used by :func:`_trapezoid_values`
+        self.slopes = (a, _inverse_width(a, b), d, _inverse_width(c, d))
 
     def __call__(self, x):
-        a, b, c, d = self._abcd
-        x = np.asarray(x, dtype=float)
-        left = (x - a) * (1.0 / (b - a)) if b > a else (x >= a) * 2.0 - 1.0
-        right = (d - x) * (1.0 / (d - c)) if d > c else (x <= d) * 2.0 - 1.0
-        return np.clip(np.minimum(left, right), 0.0, 1.0)
-
-    def scalar(self, x):
-        """Membership of one Python float (fast, no numpy)."""
-        a, b, c, d = self._abcd
-        if x < a or x > d:
-            return 0.0
-        if x < b:
-            return (x - a) / (b - a)
-        if x > c:
-            return (d - x) / (d - c)
-        return 1.0
+        return _trapezoid_values(np.asarray(x, dtype=float), *self.slopes)
 
     @property
     def knots(self):
@@ -205,12 +212,6 @@ class Gaussian(MembershipFunction):
         sigma, mean = self.params
         z = (np.asarray(x, dtype=float) - mean) / sigma
         return np.exp(-0.5 * z * z)
-
-    def scalar(self, x):
-        """Membership of one Python float (fast, no numpy)."""
-        sigma, mean = self.params
-        z = (x - mean) / sigma
-        return math.exp(-0.5 * z * z)
 
     @property
     def support(self):

@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 
-from .membership import MembershipFunction, Triangular
+from .membership import MembershipFunction, Trapezoidal, Triangular, _trapezoid_values
 
 __all__ = ["LinguisticVariable", "evenly_spaced_triangles"]
 
@@ -58,6 +58,11 @@ class LinguisticVariable:
         self.name = name
         self.universe = (lo, hi)
         self.terms = terms
+        # all-trapezoid variables are fuzzified with one stacked evaluation
+        self._stacked = None
+        if all(isinstance(mf, Trapezoidal) for mf in terms.values()):
+            cols = np.array([mf.slopes for mf in terms.values()])
+            self._stacked = tuple(c[:, None] for c in cols.T)
 
     @property
     def labels(self):
@@ -83,13 +88,15 @@ class LinguisticVariable:
         lo, hi = self.universe
         return np.clip(np.asarray(x, dtype=float), lo, hi)
 
-    def fuzzify(self, x):
+    def fuzzify(self, x, out=None):
         """Membership of `x` in every term.
 
         Parameters
         ----------
         x : array_like
             Values (any shape).  Values outside the universe are clamped to it.
+        out : ndarray, optional
+            Array of shape ``(n_terms,) + x.shape`` to write into.
 
         Returns
         -------
@@ -97,7 +104,48 @@ class LinguisticVariable:
             Shape ``(n_terms,) + x.shape``.
         """
         x = self.clamp(x)
-        return np.stack([mf(x) for mf in self.terms.values()])
+        if self._stacked is not None:
+            shape = (-1,) + (1,) * x.ndim
+            params = [p.reshape(shape) for p in self._stacked]
+            return _trapezoid_values(x, *params, out=out)
+        mu = np.stack([mf(x) for mf in self.terms.values()])
+        if out is None:
+            return mu
+        out[...] = mu
+        return out
+
+    def interval_lines(self):
+        """Each term's straight line on each elementary interval of the universe.
+
+        The elementary intervals lie between consecutive :meth:`knots`; on each,
+        every piecewise-linear term is one straight line (right next to a
+        vertical edge too).
+
+        Returns
+        -------
+        knots : ndarray, shape (n_intervals + 1,)
+        u, w : ndarray, shape (n_terms, n_intervals)
+            Each term's value at the left end (right limit) and at the right
+            end (left limit) of each interval.
+
+        Raises
+        ------
+        ValueError
+            If a term is not piecewise linear.
+        """
+        if not self.piecewise_linear:
+            raise ValueError(f"variable {self.name!r} has non piecewise-linear terms")
+        knots = self.knots()
+        p, h = knots[:-1], np.diff(knots)
+        # the line through two interior points, extrapolated to the interval ends
+        f1 = self.fuzzify(p + h / 3.0)
+        f2 = self.fuzzify(p + 2.0 * h / 3.0)
+        u, w = 2.0 * f1 - f2, 2.0 * f2 - f1
+        # snap the rounding of the extrapolation (a few 1e-16) onto 0 and 1
+        for v in (u, w):
+            v[np.abs(v) < 1e-12] = 0.0
+            v[np.abs(v - 1.0) < 1e-12] = 1.0
+        return knots, np.maximum(u, 0.0), np.maximum(w, 0.0)
 
     def knots(self):
         """Sorted unique breakpoints of all piecewise-linear terms inside the universe,
