@@ -19,6 +19,8 @@ def _bench():
     return mod
 
 
+# scikit-fuzzy 0.5.0 calls np.maximum with 3 positional arguments (deprecated in numpy 2)
+@pytest.mark.filterwarnings("ignore::DeprecationWarning:skfuzzy")
 def test_benchmark_helpers_on_a_few_points():
     bench = _bench()
     from mrcontrol.fuzzy import paper_fuzzy_system

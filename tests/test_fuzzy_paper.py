@@ -84,6 +84,8 @@ def test_controller_validates():
         fuzzy_controller().output(0, [], [np.nan, 0.0])
 
 
+# scikit-fuzzy 0.5.0 calls np.maximum with 3 positional arguments (deprecated in numpy 2)
+@pytest.mark.filterwarnings("ignore::DeprecationWarning:skfuzzy")
 def test_agrees_with_scikit_fuzzy_on_a_fine_universe():
     fuzz = pytest.importorskip("skfuzzy")
     sk = pytest.importorskip("skfuzzy.control")
