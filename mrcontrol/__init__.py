@@ -5,8 +5,25 @@ the documentation for the model, the damper, the controllers and the
 reproduction of the source paper.
 """
 
-from . import analysis, metrics, paper, params, plant, plotting, roads, simulation
+from . import (
+    analysis,
+    closedloop,
+    controllers,
+    damper,
+    fuzzy,
+    metrics,
+    paper,
+    params,
+    plant,
+    plotting,
+    roads,
+    simulation,
+)
 from .analysis import *  # noqa: F403
+from .closedloop import *  # noqa: F403
+from .controllers import *  # noqa: F403
+from .damper import *  # noqa: F403
+from .fuzzy import *  # noqa: F403
 from .metrics import *  # noqa: F403
 from .paper import *  # noqa: F403
 from .params import *  # noqa: F403
@@ -19,6 +36,10 @@ __version__ = "0.1.0"
 
 __all__ = [
     *analysis.__all__,
+    *closedloop.__all__,
+    *controllers.__all__,
+    *damper.__all__,
+    *fuzzy.__all__,
     *metrics.__all__,
     *paper.__all__,
     *params.__all__,

@@ -42,19 +42,21 @@ def _write_plots(directory, table_systems):
 
 
 def _paper(args):
-    from .paper import paper_table, paper_table_json
+    from .paper import PAPER_TABLE3, paper_closed_loop, paper_table, paper_table_json
     from .plant import quarter_car
 
-    table = paper_table()
+    semi_active = paper_closed_loop()
+    table = paper_table(semi_active)
     if args.json:
         print(json.dumps(paper_table_json(table), indent=2))
     else:
         print(table)
-        print()
-        print("Semi-active column: not available yet (the fuzzy closed loop is not "
-              "implemented in this version); only the passive column is reproduced.")
+        printed = PAPER_TABLE3["improvement_percent"]
+        print("paper's printed improvements (%): "
+              + ", ".join(f"{k} {v:+.2f}" for k, v in printed.items()))
     if args.plots:
-        for path in _write_plots(args.plots, {"passive": quarter_car()}):
+        systems = {"passive": quarter_car(), "fuzzy (semi-active)": semi_active}
+        for path in _write_plots(args.plots, systems):
             print(f"wrote {path}", file=sys.stderr)
     return 0
 

@@ -5,10 +5,16 @@ from rest for 4 s and sampled every 1 ms, reproduces the printed passive
 column to about four significant figures (see the docs, "Reproducing the
 paper"). The bump of its Fig. 5 is not specified either; :func:`paper_bump`
 is a documented choice, not a reproduction.
+
+The semi-active column needs the design choices the paper leaves open; the
+ones fixed here are in :func:`paper_damper` and :func:`paper_controller`.
 """
 
 from __future__ import annotations
 
+from .closedloop import closed_loop
+from .damper import ChoiPolynomialDamper
+from .fuzzy import fuzzy_controller
 from .metrics import PAPER_METRICS, PerformanceTable, improvement_percent, rms
 from .plant import quarter_car
 from .roads import bump, step
@@ -20,6 +26,9 @@ __all__ = [
     "PAPER_DT",
     "paper_step",
     "paper_bump",
+    "paper_damper",
+    "paper_controller",
+    "paper_closed_loop",
     "paper_metrics",
     "paper_table",
     "paper_table_json",
@@ -63,6 +72,65 @@ def paper_bump():
     return bump(height=0.1, length=2.0, speed=10.0, t0=0.5)
 
 
+def paper_damper():
+    """The MR damper of the paper's semi-active car, with the choices it leaves open.
+
+    Choi polynomial with the corrected Table 1 (the printed ``b_4`` of the
+    upper curve has lost its sign, see :func:`mrcontrol.loop_closure_gap`),
+    ``i_max = 2 A``, and ``extrapolation="hold"``: beyond the fitted
+    +/-157 mm/s the force stays at its boundary value. The paper's step
+    drives the piston at several m/s, where the raw polynomial diverges; of
+    the policies of :class:`mrcontrol.ChoiPolynomialDamper`, holding the
+    boundary force is the one that reproduces its Table 3 (the viscous
+    continuation adds about 1.6 kN s/m at every current, which lands 6-9
+    points short of the printed improvements).
+
+    Returns
+    -------
+    ChoiPolynomialDamper
+    """
+    return ChoiPolynomialDamper("corrected", i_max=2.0, extrapolation="hold")
+
+
+def paper_controller(**kwargs):
+    """The paper's fuzzy controller with the default design of this toolbox.
+
+    Evenly spaced triangles, ``Vs`` scaled by 0.5 m/s and ``Vrel`` by 1 m/s,
+    output ``C`` in [-1, 1] read as a desired force on the body of
+    ``C x 1.5 kN`` (see :func:`mrcontrol.fuzzy_controller`).
+
+    Parameters
+    ----------
+    **kwargs
+        Passed to :func:`mrcontrol.fuzzy_controller` to change the design.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+    """
+    design = {"vs_scale": 0.5, "vrel_scale": 1.0, "force_scale": 1500.0, **kwargs}
+    return fuzzy_controller(**design)
+
+
+def paper_closed_loop(controller=None, **loop_options):
+    """The paper's semi-active car: plant, fuzzy controller, inverse model, damper.
+
+    Parameters
+    ----------
+    controller : control.NonlinearIOSystem, optional
+        Controller block; :func:`paper_controller` by default.
+    **loop_options
+        Passed to :func:`mrcontrol.closed_loop`.
+
+    Returns
+    -------
+    control.InterconnectedSystem
+    """
+    loop_options.setdefault("damper", paper_damper())
+    return closed_loop(paper_controller() if controller is None else controller,
+                       **loop_options)
+
+
 def paper_metrics(response):
     """The four RMS values of Table 3 from a response.
 
@@ -80,14 +148,15 @@ def paper_metrics(response):
     return {key: rms(response, output) for key, (output, _) in PAPER_METRICS.items()}
 
 
-def paper_table(semi_active=None, params=None):
+def paper_table(semi_active="paper", params=None):
     """Simulate the paper's step and tabulate its Table 3.
 
     Parameters
     ----------
-    semi_active : control.NonlinearIOSystem, optional
+    semi_active : control.NonlinearIOSystem or "paper" or None, optional
         A closed loop with road input ``x_r`` for the "suspension controlled"
-        column; only the passive column if omitted.
+        column; ``"paper"`` (default) is :func:`paper_closed_loop`, ``None``
+        gives only the passive column.
     params : QuarterCarParams, optional
         Plant parameters of the passive car; the paper's by default.
 
@@ -100,6 +169,10 @@ def paper_table(semi_active=None, params=None):
     road = paper_step()
     columns = {"passive": paper_metrics(
         simulate(quarter_car(params), road, PAPER_DURATION, dt=PAPER_DT))}
+    if isinstance(semi_active, str):
+        if semi_active != "paper":
+            raise ValueError(f"semi_active must be a system, 'paper' or None, got {semi_active!r}")
+        semi_active = paper_closed_loop(params=params)
     if semi_active is not None:
         columns["semi_active"] = paper_metrics(
             simulate(semi_active, road, PAPER_DURATION, dt=PAPER_DT))

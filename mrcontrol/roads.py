@@ -39,9 +39,10 @@ class Road:
     ----------
     breakpoints : tuple of float
         Times (s) where the profile or its slope is discontinuous.
-    max_step : float
+    max_step : float or None
         Largest solver step (s) that resolves the profile's features; ``inf``
-        when the profile is piecewise constant.
+        when the profile is piecewise constant, ``None`` when unknown (a
+        plain callable), in which case the simulator uses its output period.
     """
 
     breakpoints: tuple = ()
@@ -178,6 +179,8 @@ def check_road(road, argument="road"):
 
 
 class _CallableRoad(Road):
+    max_step = None     # nothing is known of its features
+
     def __init__(self, function):
         self.function = function
 

@@ -96,8 +96,9 @@ def simulate(system, road, duration, *, dt=1e-3, inputs=None, x0=None, params=No
         Simulated time (s), > 0. The simulation starts at ``t = 0``.
     dt : float, optional
         Output sample period (s), default 1 ms. Outputs are returned at
-        ``0, dt, 2 dt, ...`` up to ``duration``; it also bounds the
-        solver's step.
+        ``0, dt, 2 dt, ...`` up to ``duration`` (from the solver's dense
+        output). It also bounds the solver's step for inputs whose features
+        are unknown (plain callables).
     inputs : dict, optional
         Values of the system's other inputs, by name: a number (constant) or
         a callable of time. Inputs not named here are zero.
@@ -158,12 +159,12 @@ def simulate(system, road, duration, *, dt=1e-3, inputs=None, x0=None, params=No
     n_out = int(math.floor(duration / dt + 1e-9)) + 1
     t_out = np.arange(n_out) * dt
     cuts = set()
-    step_limit = min(dt, user_max_step)
+    step_limit = user_max_step
     for source in functions.values():
         if isinstance(source, float):
             continue
         cuts.update(b for b in source.breakpoints if 0.0 < b < duration)
-        step_limit = min(step_limit, source.max_step)
+        step_limit = min(step_limit, dt if source.max_step is None else source.max_step)
     edges = np.array(sorted({0.0, *cuts, float(t_out[-1])}))
 
     state = np.zeros(system.nstates) if x0 is None else np.asarray(x0, dtype=float)

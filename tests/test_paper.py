@@ -2,7 +2,7 @@ import json
 
 import pytest
 
-from mrcontrol import PAPER_TABLE3, paper_table, paper_table_json
+from mrcontrol import PAPER_TABLE3, improvement_percent, paper_table, paper_table_json
 from mrcontrol.cli import main
 
 # Issue tolerances: 0.1 %, 0.1 %, 0.2 % and 3 % of the printed values. The
@@ -10,6 +10,11 @@ from mrcontrol.cli import main
 # last two tolerances are wider.
 TOLERANCES = {"seat_acceleration": 1e-3, "sprung_acceleration": 1e-3,
               "seat_displacement": 2e-3, "seat_travel": 3e-2}
+
+# The semi-active column depends on design choices the paper does not
+# print (membership functions, scaling, damper beyond its fitted range); the
+# issue asks for each printed improvement within 3 percentage points.
+IMPROVEMENT_TOLERANCE = 3.0
 
 
 @pytest.fixture(scope="module")
@@ -23,30 +28,55 @@ def test_passive_column_of_table_3(table, key):
     assert table.values["passive"][key] == pytest.approx(printed, rel=TOLERANCES[key])
 
 
+@pytest.mark.parametrize("key", list(TOLERANCES))
+def test_semi_active_improvements_of_table_3(table, key):
+    ours = table.improvement("semi_active")[key]
+    printed = PAPER_TABLE3["improvement_percent"][key]
+    assert abs(ours - printed) <= IMPROVEMENT_TOLERANCE
+    assert ours < 0     # the fuzzy car is better on every metric, as in the paper
+
+
+def test_printed_improvements_follow_from_printed_rms():
+    for key in TOLERANCES:
+        computed = improvement_percent(PAPER_TABLE3["semi_active"][key],
+                                       PAPER_TABLE3["passive"][key])
+        # Printed RMS values are rounded to 4 decimals; seat travel (0.0031 vs
+        # 0.0047) only to 2 significant digits.
+        assert computed == pytest.approx(PAPER_TABLE3["improvement_percent"][key], abs=0.01)
+
+
 def test_json_layout_is_stable(table):
     data = paper_table_json(table)
     assert list(data) == ["passive", "semi_active", "improvement_percent"]
-    assert list(data["passive"]) == list(TOLERANCES)
+    for column in data.values():
+        assert list(column) == list(TOLERANCES)
+    assert json.loads(json.dumps(data)) == data
+    text = str(table)
+    assert "4.0205" in text and "seat acceleration" in text and "semi_active" in text
 
 
-def test_cli_paper_json(capsys):
-    assert main(["paper", "--json"]) == 0
+def test_passive_only_table_has_null_columns():
+    data = paper_table_json(paper_table(semi_active=None))
+    assert data["semi_active"] is None and data["improvement_percent"] is None
+    with pytest.raises(ValueError, match="semi_active"):
+        paper_table(semi_active="fuzzy")
+
+
+def test_cli_paper_json_and_plots(capsys, tmp_path, table):
+    assert main(["paper", "--json", "--plots", str(tmp_path)]) == 0
     data = json.loads(capsys.readouterr().out)
-    assert set(data) == {"passive", "semi_active", "improvement_percent"}
-    for key, rel in TOLERANCES.items():
-        assert data["passive"][key] == pytest.approx(PAPER_TABLE3["passive"][key], rel=rel)
-
-
-def test_cli_paper_text_and_plots(capsys, tmp_path):
-    assert main(["paper", "--plots", str(tmp_path)]) == 0
-    out = capsys.readouterr().out
-    assert "4.0205" in out and "seat acceleration" in out
-    names = sorted(p.name for p in tmp_path.iterdir())
-    assert {"step_response.png", "bump_response.png", "transmissibility.png"} <= set(names)
+    expected = paper_table_json(table)
+    assert list(data) == list(expected)
+    for column in ("passive", "semi_active", "improvement_percent"):
+        for key in TOLERANCES:
+            # The same deterministic simulation, printed as JSON (repr floats).
+            assert data[column][key] == pytest.approx(expected[column][key], rel=1e-12)
+    names = {p.name for p in tmp_path.iterdir()}
+    assert {"step_response.png", "bump_response.png", "transmissibility.png"} <= names
     for path in tmp_path.iterdir():
         assert path.stat().st_size > 10_000
 
 
-def test_cli_rejects_unknown_command(capsys):
+def test_cli_rejects_unknown_command():
     with pytest.raises(SystemExit):
         main(["tabel"])

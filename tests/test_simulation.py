@@ -18,13 +18,14 @@ def test_response_signals_are_addressable_by_name():
 
 def test_nonlinear_block_and_linear_model_agree():
     road = bump(0.05, 1.0, 8.0, 0.3)
-    a = simulate(quarter_car(), road, 1.5)
-    b = simulate(passive_statespace(), road, 1.5)
-    # Same ODE and tolerances; rounding differences change the adaptive step
-    # sequence, so they agree to the solver's accuracy (rtol 1e-6 per step,
-    # ~1e-5 of each signal's range after accumulation), not to rounding.
+    tight = {"rtol": 1e-10, "atol": 1e-13}
+    a = simulate(quarter_car(), road, 1.5, solve_ivp_kwargs=tight)
+    b = simulate(passive_statespace(), road, 1.5, solve_ivp_kwargs=tight)
+    # Same ODE; at rtol 1e-10 the adaptive solver's global error (which a
+    # different rounding of the right-hand side can change) is ~1e-9 of
+    # each signal's range, far below any modelling difference.
     scale = np.abs(b.outputs).max(axis=1, keepdims=True)
-    assert np.all(np.abs(a.outputs - b.outputs) <= 1e-5 * scale)
+    assert np.all(np.abs(a.outputs - b.outputs) <= 1e-7 * scale)
 
 
 def _reference_bump_response(road, duration):

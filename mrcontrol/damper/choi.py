@@ -183,7 +183,7 @@ def loop_closure_gap(coefficients, current, velocity=FIT_VELOCITY):
 
 
 def point_symmetry_residual(coefficients, current, velocity=FIT_VELOCITY, points=201):
-    """Largest departure from point symmetry, max |F_upper(v) + F_lower(-v)|.
+    """Largest departure from point symmetry, ``max |F_upper(v) + F_lower(-v)|``.
 
     A physical damper loop is point-symmetric, ``F_upper(v) = -F_lower(-v)``.
 

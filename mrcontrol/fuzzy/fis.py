@@ -179,6 +179,16 @@ def format_fis(system):
     """The ``.fis`` text of a :class:`MamdaniSystem` (inverse of :func:`parse_fis`).
 
     Numbers are written with 17 significant digits, so a round trip is exact.
+
+    Parameters
+    ----------
+    system : MamdaniSystem
+        The system to write.
+
+    Returns
+    -------
+    str
+        The file contents.
     """
     if not isinstance(system, MamdaniSystem):
         raise TypeError(f"system must be a MamdaniSystem, got {type(system).__name__}")

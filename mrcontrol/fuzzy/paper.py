@@ -142,8 +142,11 @@ def fuzzy_controller(vs_scale=0.5, vrel_scale=1.0, force_scale=1500.0, system=No
     body up while it moves down and the damper compresses; ``F_desired < 0``
     with ``v_rel < 0`` is a dissipative force the damper can deliver.
 
-    *Parameters* are bound in a closure; the block has no ``params``, so it
-    cannot clash with other blocks' parameters inside ``interconnect``.
+    *Parameters* ``{name}_vs_scale``, ``{name}_vrel_scale`` and
+    ``{name}_force_scale`` are python-control parameters prefixed by the
+    block name, so they cannot clash with other blocks' parameters inside
+    ``interconnect``; they can be changed per simulation, or be arrays of one
+    value per column in a batch (:func:`mrcontrol.simulate_batch`).
 
     *Batches.*  The output function accepts ``u`` of shape ``(2,)`` or
     ``(2, N)`` and returns ``(1,)`` or ``(1, N)``.  Inputs beyond the scales
@@ -161,15 +164,19 @@ def fuzzy_controller(vs_scale=0.5, vrel_scale=1.0, force_scale=1500.0, system=No
     fis = paper_fuzzy_system() if system is None else system
     if not isinstance(fis, MamdaniSystem) or len(fis.inputs) != 2 or len(fis.outputs) != 1:
         raise TypeError("system must be a MamdaniSystem with 2 inputs and 1 output")
-    inv_vs, inv_vrel = 1.0 / vs_scale, 1.0 / vrel_scale
+    keys = {short: f"{name}_{short}" for short in ("vs_scale", "vrel_scale", "force_scale")}
+    defaults = {keys["vs_scale"]: vs_scale, keys["vrel_scale"]: vrel_scale,
+                keys["force_scale"]: force_scale}
 
     def outfcn(t, x, u, params):
         u = np.asarray(u, dtype=float)
+        vs, vrel, force = (params.get(keys[k], defaults[keys[k]])
+                           for k in ("vs_scale", "vrel_scale", "force_scale"))
         if u.ndim == 1:
-            c = fis.evaluate(float(u[0]) * inv_vs, float(u[1]) * inv_vrel)
-            return np.array([-force_scale * c])
-        c = fis.evaluate(u[0] * inv_vs, u[1] * inv_vrel)
-        return (-force_scale * c)[None, ...]
+            c = fis.evaluate(float(u[0]) / vs, float(u[1]) / vrel)
+            return np.array([-force * c])
+        c = fis.evaluate(u[0] / vs, u[1] / vrel)
+        return (-force * c)[None, ...]
 
     return control.nlsys(None, outfcn, inputs=["v_s", "v_rel"], outputs=["F_desired"],
-                         name=name, params={})
+                         name=name, params=defaults)

@@ -22,7 +22,7 @@ def _parse_label(label):
 
 
 class Rule:
-    """One Mamdani rule ``IF x1 is A and/or x2 is B ... THEN y is C``.
+    """One Mamdani rule: ``IF x1 is A (and|or) x2 is B, THEN y is C``.
 
     Parameters
     ----------

@@ -1,0 +1,13 @@
+"""Semi-active controllers as python-control blocks.
+
+:mod:`.semiactive` (constant current, skyhook family, groundhook, hybrid,
+ADD, SH-ADD), :mod:`.linear` (PID, clipped-optimal LQR) and
+:mod:`.registry` (controllers by name).
+"""
+
+from . import linear, registry, semiactive
+from .linear import *  # noqa: F403
+from .registry import *  # noqa: F403
+from .semiactive import *  # noqa: F403
+
+__all__ = [*semiactive.__all__, *linear.__all__, *registry.__all__]

@@ -1,0 +1,194 @@
+"""Linear feedback laws made semi-active: PID and clipped-optimal LQR.
+
+Both ask for a damper force ``F_desired`` (N, ``F_MR`` convention); the
+closed loop's inverse damper model clips it to what the damper can give at
+the current piston velocity (Dyke et al.'s clipped-optimal idea with a
+continuous current instead of on-off). :func:`lqr_controller` also offers
+Dyke's original on-off rule on the measured damper force.
+
+References
+----------
+.. [1] S. J. Dyke, B. F. Spencer Jr., M. K. Sain, J. D. Carlson, "Modeling
+   and control of magnetorheological dampers for seismic response
+   reduction", Smart Mater. Struct. 5, 1996.
+"""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+
+from ..closedloop import SENSOR_SIGNALS
+from ..plant import _resolve_params, passive_statespace
+from ._block import check_value, static_controller
+
+__all__ = ["pid_controller", "lqr_gains", "lqr_controller", "LQR_STATE_SIGNALS"]
+
+#: Measured signals the LQR state feedback uses, in the order of its state
+#: ``z = [x_p - x_s, x_s - x_us, x_us - x_r, v_p, v_s, v_us]`` (the tyre
+#: deflection is read from ``tyre_force = -k_t (x_us - x_r)``).
+LQR_STATE_SIGNALS = ("seat_travel", "suspension_travel", "tyre_force", "v_p", "v_s", "v_us")
+
+
+def pid_controller(signal="v_s", kp=3000.0, ki=0.0, kd=0.0, derivative_tau=2e-3,
+                   name="controller"):
+    """PID on one measured signal, producing a desired damper force.
+
+    ``F_desired = kp e + ki integral(e) + kd de/dt`` with ``e`` the measured
+    signal (set point zero) and the derivative filtered as
+    ``s / (1 + derivative_tau s)``. With ``signal="v_s"`` and ``kp > 0`` this
+    is a skyhook-like law (the damper force ``c v_s`` pushes the body with
+    ``-c v_s``).
+
+    Parameters
+    ----------
+    signal : str, optional
+        Measured signal (one of :data:`mrcontrol.SENSOR_SIGNALS`); default
+        ``"v_s"``.
+    kp, ki, kd : float, optional
+        Gains in N per unit of the signal (per unit s, per unit / s).
+    derivative_tau : float, optional
+        Derivative filter time constant (s), > 0; default 2 ms.
+    name : str, optional
+        Block name.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        Input ``signal``, output ``F_desired``, states ``integral`` and
+        ``filtered`` (the lagged signal used for the derivative); parameters
+        ``{name}_kp``, ``{name}_ki``, ``{name}_kd``.
+    """
+    if signal not in SENSOR_SIGNALS:
+        raise ValueError(
+            f"signal: unknown signal {signal!r}; available signals are "
+            f"{', '.join(SENSOR_SIGNALS)}")
+    gains = {"kp": check_value(kp, "kp"), "ki": check_value(ki, "ki"),
+             "kd": check_value(kd, "kd")}
+    tau = check_value(derivative_tau, "derivative_tau", low=0.0, low_open=True)
+    keys = {k: f"{name}_{k}" for k in gains}
+    block_params = {keys[k]: v for k, v in gains.items()}
+
+    def updfcn(t, x, u, params):
+        e = np.asarray(u, dtype=float)[0]
+        return np.stack(np.broadcast_arrays(e, (e - x[1]) / tau))
+
+    def outfcn(t, x, u, params):
+        g = {k: params.get(key, block_params[key]) for k, key in keys.items()}
+        e = np.asarray(u, dtype=float)[0]
+        force = g["kp"] * e + g["ki"] * x[0] + g["kd"] * (e - x[1]) / tau
+        return np.reshape(force, (1, *np.shape(force)))
+
+    sys = control.nlsys(updfcn, outfcn, inputs=[signal], outputs=["F_desired"],
+                        states=["integral", "filtered"], name=name, params=block_params)
+    sys.law_name = f"PID on {signal}"
+    return sys
+
+
+def _deflection_model(params):
+    """Passive model in the coordinates ``z`` of :data:`LQR_STATE_SIGNALS`."""
+    sys = passive_statespace(params)
+    transform = np.eye(6)
+    transform[0, 1] = transform[1, 2] = -1.0     # x_p - x_s, x_s - x_us
+    inverse = np.linalg.inv(transform)
+    a_z = transform @ sys.A @ inverse
+    b_z = transform @ sys.B[:, [1]]               # the damper force input
+    return sys, transform, inverse, a_z, b_z
+
+
+def lqr_gains(params=None, *, seat_acceleration=1.0, suspension_travel=0.0, tyre_load=0.0,
+              force=1e-7):
+    """LQR state-feedback gains for an active damper force, from :func:`control.lqr`.
+
+    Minimises ``integral(q_a a_p^2 + q_s (x_s - x_us)^2 + q_t (x_us - x_r)^2
+    + r F^2) dt`` on the linear passive model with the damper force as the
+    input (the road is a disturbance), in the deflection coordinates of
+    :data:`LQR_STATE_SIGNALS`, where the static equilibrium on any constant
+    road is the origin.
+
+    Parameters
+    ----------
+    params : QuarterCarParams, optional
+        Plant parameters.
+    seat_acceleration, suspension_travel, tyre_load : float, optional
+        Weights ``q_a`` (per (m/s^2)^2), ``q_s`` and ``q_t`` (per m^2), >= 0.
+    force : float, optional
+        Weight ``r`` of the force (per N^2), > 0.
+
+    Returns
+    -------
+    numpy.ndarray, shape (6,)
+        Gains ``K`` of ``F_MR = -K z``.
+    """
+    weights = [check_value(seat_acceleration, "seat_acceleration", low=0.0),
+               check_value(suspension_travel, "suspension_travel", low=0.0),
+               check_value(tyre_load, "tyre_load", low=0.0)]
+    r = check_value(force, "force", low=0.0, low_open=True)
+    sys, _, inverse, a_z, b_z = _deflection_model(params)
+    index = [sys.output_labels.index(s) for s in ("a_p", "suspension_travel")]
+    c_y = np.vstack([sys.C[index] @ inverse, np.eye(6)[2]])
+    d_y = np.vstack([sys.D[index][:, [1]], [[0.0]]])
+    q_y = np.diag(weights)
+    q = c_y.T @ q_y @ c_y
+    n = c_y.T @ q_y @ d_y
+    rr = np.array([[r]]) + d_y.T @ q_y @ d_y
+    gains, _, _ = control.lqr(a_z, b_z, q, rr, n)
+    return np.asarray(gains).ravel()
+
+
+def lqr_controller(params=None, gains=None, *, mode="inverse", i_max=2.0, name="controller",
+                   **weights):
+    """Clipped-optimal LQR: the active optimum, clipped to what the damper can give.
+
+    Parameters
+    ----------
+    params : QuarterCarParams, optional
+        Plant parameters for the design.
+    gains : array_like, shape (6,), optional
+        State-feedback gains; :func:`lqr_gains` with ``weights`` by default.
+    mode : {"inverse", "dyke"}, optional
+        ``"inverse"`` (default): output ``F_desired = -K z``, which the
+        closed loop's inverse model turns into the nearest achievable
+        current. ``"dyke"``: Dyke et al.'s on-off rule, ``i_max`` when
+        ``(F_c - F_MR) F_MR > 0`` with the measured damper force ``F_MR``,
+        else 0.
+    i_max : float, optional
+        Current of the "on" state in ``"dyke"`` mode (A).
+    name : str, optional
+        Block name.
+    **weights
+        Passed to :func:`lqr_gains`.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        Inputs :data:`LQR_STATE_SIGNALS` (plus ``F_MR`` in ``"dyke"``
+        mode); output ``F_desired`` or ``i_cmd``.
+    """
+    p = _resolve_params(params)
+    k = lqr_gains(p, **weights) if gains is None else np.asarray(gains, dtype=float).ravel()
+    if k.shape != (6,) or not np.all(np.isfinite(k)):
+        raise ValueError(f"gains must be 6 finite numbers, got {gains!r}")
+    k_t = p.k_t
+
+    def desired(s):
+        z = [s["seat_travel"], s["suspension_travel"], -s["tyre_force"] / k_t,
+             s["v_p"], s["v_s"], s["v_us"]]
+        return -sum(gain * value for gain, value in zip(k, z))
+
+    if mode == "inverse":
+        sys = static_controller(lambda s, _: desired(s), LQR_STATE_SIGNALS, "F_desired", {},
+                                name, "clipped-optimal LQR")
+    elif mode == "dyke":
+        i_max = check_value(i_max, "i_max", low=0.0, low_open=True)
+
+        def law(s, _):
+            f = s["F_MR"]
+            return np.where((desired(s) - f) * f > 0.0, i_max, 0.0)
+
+        sys = static_controller(law, [*LQR_STATE_SIGNALS, "F_MR"], "i_cmd", {}, name,
+                                "clipped-optimal LQR (Dyke)")
+    else:
+        raise ValueError(f"mode must be 'inverse' or 'dyke', got {mode!r}")
+    sys.gains = k
+    return sys
