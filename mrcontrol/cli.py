@@ -1,4 +1,4 @@
-"""Command-line interface: ``mrcontrol paper``."""
+"""Command-line interface: ``mrcontrol paper``, ``compare`` and ``tune``."""
 
 from __future__ import annotations
 
@@ -61,6 +61,34 @@ def _paper(args):
     return 0
 
 
+def _compare(args):
+    from .comparison import compare
+    from .controllers import CONTROLLERS
+    from .paper import PAPER_DT, paper_bump, paper_damper, paper_step
+
+    names = [n.strip() for n in args.controllers.split(",") if n.strip()]
+    unknown = [n for n in names if n not in CONTROLLERS]
+    if unknown:
+        print(f"mrcontrol compare: unknown controller(s) {', '.join(unknown)}; available "
+              f"controllers are {', '.join(CONTROLLERS)}", file=sys.stderr)
+        return 2
+    road = {"step": paper_step, "bump": paper_bump}[args.road]()
+    result = compare(names, road, args.duration, dt=PAPER_DT, damper=paper_damper())
+    print(result.to_json(indent=2) if args.json else result)
+    return 0
+
+
+def _tune(args):
+    from .designs import TUNED_DESIGNS, tune_for_paper
+
+    result = tune_for_paper(args.controller, seed=args.seed)
+    report = {"controller": args.controller, "parameters": result.parameters,
+              "rms_over_passive": result.ratios,
+              "stored_design": TUNED_DESIGNS.get(args.controller)}
+    print(json.dumps(report, indent=2))
+    return 0
+
+
 def main(argv=None):
     """Run the ``mrcontrol`` command line.
 
@@ -82,8 +110,26 @@ def main(argv=None):
     paper.add_argument("--json", action="store_true", help="print the table as JSON")
     paper.add_argument("--plots", metavar="DIR", help="write PNG figures into DIR")
     paper.set_defaults(func=_paper)
+    from .controllers import CONTROLLERS
+    from .designs import TUNING_SETUPS
+
+    cmp = sub.add_parser("compare", help="compare controllers on the paper's step or bump")
+    cmp.add_argument("--controllers", default=",".join(CONTROLLERS),
+                     help="comma-separated names (default: all): " + ", ".join(CONTROLLERS))
+    cmp.add_argument("--road", choices=("step", "bump"), default="step")
+    cmp.add_argument("--duration", type=float, default=4.0, help="simulated time (s)")
+    cmp.add_argument("--json", action="store_true", help="print the table as JSON")
+    cmp.set_defaults(func=_compare)
+    tune = sub.add_parser("tune", help="tune a controller on the paper's car and step")
+    tune.add_argument("controller", choices=sorted(TUNING_SETUPS))
+    tune.add_argument("--seed", type=int, default=0)
+    tune.set_defaults(func=_tune)
     args = parser.parse_args(argv)
-    return args.func(args)
+    try:
+        return args.func(args)
+    except ValueError as error:
+        print(f"mrcontrol {args.command}: {error}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

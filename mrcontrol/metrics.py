@@ -20,6 +20,8 @@ import numpy as np
 
 __all__ = [
     "PAPER_METRICS",
+    "COMPARISON_METRICS",
+    "response_metrics",
     "rms",
     "peak",
     "signal",
@@ -34,6 +36,51 @@ PAPER_METRICS = {
     "seat_displacement": ("x_p", "seat displacement x_p (m)"),
     "seat_travel": ("seat_travel", "seat travel x_p - x_s (m)"),
 }
+
+
+#: Metrics of :func:`mrcontrol.compare`: key -> (signal, statistic, row label).
+COMPARISON_METRICS = {
+    "seat_acceleration": ("a_p", "rms", "seat acceleration RMS (m/s^2)"),
+    "sprung_acceleration": ("a_s", "rms", "sprung acceleration RMS (m/s^2)"),
+    "seat_displacement": ("x_p", "rms", "seat displacement RMS (m)"),
+    "seat_travel": ("seat_travel", "rms", "seat travel RMS (m)"),
+    "suspension_travel": ("suspension_travel", "rms", "suspension travel RMS (m)"),
+    "tyre_force": ("tyre_force", "rms", "dynamic tyre force RMS (N)"),
+    "seat_acceleration_peak": ("a_p", "peak", "seat acceleration peak (m/s^2)"),
+    "suspension_travel_peak": ("suspension_travel", "peak", "suspension travel peak (m)"),
+}
+
+
+def response_metrics(response, metrics=None):
+    """Evaluate metrics of a response.
+
+    Parameters
+    ----------
+    response : control.TimeResponseData
+        A response of a mrcontrol plant or closed loop.
+    metrics : dict, optional
+        ``{key: (signal, statistic, label)}`` with statistic ``"rms"`` or
+        ``"peak"``; :data:`COMPARISON_METRICS` by default.
+
+    Returns
+    -------
+    dict
+        Metric values by key.
+
+    Raises
+    ------
+    ValueError
+        If a statistic is unknown or a signal is missing from the response.
+    """
+    metrics = COMPARISON_METRICS if metrics is None else metrics
+    statistics = {"rms": rms, "peak": peak}
+    values = {}
+    for key, (name, statistic, *_) in metrics.items():
+        if statistic not in statistics:
+            raise ValueError(
+                f"metric {key!r}: unknown statistic {statistic!r}; use 'rms' or 'peak'")
+        values[key] = statistics[statistic](response, name)
+    return values
 
 
 def signal(data, name=None):

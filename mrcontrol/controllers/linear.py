@@ -21,6 +21,7 @@ import numpy as np
 from ..closedloop import SENSOR_SIGNALS
 from ..plant import _resolve_params, passive_statespace
 from ._block import check_value, static_controller
+from .semiactive import switch
 
 __all__ = ["pid_controller", "lqr_gains", "lqr_controller", "LQR_STATE_SIGNALS"]
 
@@ -136,8 +137,8 @@ def lqr_gains(params=None, *, seat_acceleration=1.0, suspension_travel=0.0, tyre
     return np.asarray(gains).ravel()
 
 
-def lqr_controller(params=None, gains=None, *, mode="inverse", i_max=2.0, name="controller",
-                   **weights):
+def lqr_controller(params=None, gains=None, *, mode="inverse", i_max=2.0, width=1e5,
+                   name="controller", **weights):
     """Clipped-optimal LQR: the active optimum, clipped to what the damper can give.
 
     Parameters
@@ -154,6 +155,9 @@ def lqr_controller(params=None, gains=None, *, mode="inverse", i_max=2.0, name="
         else 0.
     i_max : float, optional
         Current of the "on" state in ``"dyke"`` mode (A).
+    width : float, optional
+        Switching width of ``"dyke"`` mode on ``(F_c - F_MR) F_MR`` (N^2),
+        >= 0; default 1e5, about (300 N)^2 (see :mod:`mrcontrol.controllers.semiactive`).
     name : str, optional
         Block name.
     **weights
@@ -180,13 +184,14 @@ def lqr_controller(params=None, gains=None, *, mode="inverse", i_max=2.0, name="
         sys = static_controller(lambda s, _: desired(s), LQR_STATE_SIGNALS, "F_desired", {},
                                 name, "clipped-optimal LQR")
     elif mode == "dyke":
-        i_max = check_value(i_max, "i_max", low=0.0, low_open=True)
+        currents = {"i_min": 0.0, "i_max": check_value(i_max, "i_max", low=0.0, low_open=True),
+                    "width": check_value(width, "width", low=0.0)}
 
-        def law(s, _):
+        def law(s, p):
             f = s["F_MR"]
-            return np.where((desired(s) - f) * f > 0.0, i_max, 0.0)
+            return switch((desired(s) - f) * f, p, exact_on_zero=False)
 
-        sys = static_controller(law, [*LQR_STATE_SIGNALS, "F_MR"], "i_cmd", {}, name,
+        sys = static_controller(law, [*LQR_STATE_SIGNALS, "F_MR"], "i_cmd", currents, name,
                                 "clipped-optimal LQR (Dyke)")
     else:
         raise ValueError(f"mode must be 'inverse' or 'dyke', got {mode!r}")

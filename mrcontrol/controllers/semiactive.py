@@ -12,6 +12,15 @@ Every law is a static :class:`control.NonlinearIOSystem` named
   a force the damper cannot give (the wrong sign, or too large) is clipped
   into its range, and a request of zero gives the damper's minimum force.
 
+On-off laws switch with a smooth step of a documented width,
+``i_min + (i_max - i_min) (1 + tanh(s / width)) / 2`` for a switching
+function ``s``, and the continuous laws use the same smooth indicator for
+their condition: an exact switch makes the right-hand side discontinuous, and
+where ``s`` chatters about zero an adaptive solver then creeps along with
+microsecond steps. Outside ``|s| > 3 width`` the smooth law is the exact one
+to 0.25 % of the current range; ``width = 0`` gives the exact switch (use it
+with the fixed-step :func:`mrcontrol.simulate_batch`).
+
 Sign conventions: the damper force acts as ``-F_MR`` on the body and
 ``+F_MR`` on the wheel, and ``v_rel = v_s - v_us`` is positive in extension.
 An ideal skyhook damper pushes the body with ``-c_sky v_s``, so the wanted
@@ -49,10 +58,28 @@ __all__ = [
 ]
 
 
-def _currents(i_min, i_max):
+def _currents(i_min, i_max, width):
     i_max = check_value(i_max, "i_max", low=0.0, low_open=True)
     i_min = check_value(i_min, "i_min", low=0.0, high=i_max)
-    return {"i_min": i_min, "i_max": i_max}
+    width = check_value(width, "width", low=0.0)
+    return {"i_min": i_min, "i_max": i_max, "width": width}
+
+
+def indicator(s, width, exact_on_zero=False):
+    """Smooth indicator of ``s > 0``: ``(1 + tanh(s / width)) / 2``.
+
+    With ``width = 0`` the exact step (1 at ``s = 0`` when
+    ``exact_on_zero``).
+    """
+    if np.all(width == 0):
+        return ((s >= 0.0) if exact_on_zero else (s > 0.0)).astype(float)
+    width = np.where(width > 0, width, np.finfo(float).tiny)
+    return 0.5 * (1.0 + np.tanh(s / width))
+
+
+def switch(s, p, exact_on_zero=True):
+    """On-off current ``i_min + (i_max - i_min) indicator(s)``."""
+    return p["i_min"] + (p["i_max"] - p["i_min"]) * indicator(s, p["width"], exact_on_zero)
 
 
 def constant_current(current=0.0, i_max=2.0, name="controller"):
@@ -81,13 +108,15 @@ def constant_current(current=0.0, i_max=2.0, name="controller"):
                              {"current": current}, name, "constant current")
 
 
-def skyhook_on_off(i_max=2.0, i_min=0.0, name="controller"):
+def skyhook_on_off(i_max=2.0, i_min=0.0, width=1e-3, name="controller"):
     """On-off skyhook (Karnopp 1974): ``i_max`` if ``v_s v_rel >= 0`` else ``i_min``.
 
     Parameters
     ----------
     i_max, i_min : float, optional
         Currents (A) of the "hard" and "soft" states; 2 and 0 by default.
+    width : float, optional
+        Switching width on ``v_s v_rel`` (m^2/s^2), >= 0; default 1e-3.
     name : str, optional
         Block name.
 
@@ -97,19 +126,22 @@ def skyhook_on_off(i_max=2.0, i_min=0.0, name="controller"):
         Inputs ``v_s``, ``v_rel``; output ``i_cmd``.
     """
     def law(s, p):
-        return np.where(s["v_s"] * s["v_rel"] >= 0.0, p["i_max"], p["i_min"])
+        return switch(s["v_s"] * s["v_rel"], p)
 
-    return static_controller(law, ["v_s", "v_rel"], "i_cmd", _currents(i_min, i_max),
+    return static_controller(law, ["v_s", "v_rel"], "i_cmd", _currents(i_min, i_max, width),
                              name, "on-off skyhook")
 
 
-def skyhook(c_sky=3000.0, name="controller"):
+def skyhook(c_sky=3000.0, width=1e-3, name="controller"):
     """Continuous (clipped) skyhook: ``F = c_sky v_s`` when ``v_s v_rel > 0``, else 0.
 
     Parameters
     ----------
     c_sky : float, optional
         Skyhook damping (N s/m), >= 0; default 3000.
+    width : float, optional
+        Width (m^2/s^2) of the smooth indicator of ``v_s v_rel > 0``, >= 0;
+        default 1e-3 (see the module notes).
     name : str, optional
         Block name.
 
@@ -120,15 +152,16 @@ def skyhook(c_sky=3000.0, name="controller"):
         ``{name}_c_sky``.
     """
     c_sky = check_value(c_sky, "c_sky", low=0.0)
+    width = check_value(width, "width", low=0.0)
 
     def law(s, p):
-        return np.where(s["v_s"] * s["v_rel"] > 0.0, p["c_sky"] * s["v_s"], 0.0)
+        return p["c_sky"] * s["v_s"] * indicator(s["v_s"] * s["v_rel"], p["width"])
 
-    return static_controller(law, ["v_s", "v_rel"], "F_desired", {"c_sky": c_sky}, name,
-                             "skyhook")
+    return static_controller(law, ["v_s", "v_rel"], "F_desired",
+                             {"c_sky": c_sky, "width": width}, name, "skyhook")
 
 
-def groundhook(c_ground=1500.0, name="controller"):
+def groundhook(c_ground=1500.0, width=1e-3, name="controller"):
     """Groundhook: ``F = -c_ground v_us`` when ``-v_us v_rel > 0``, else 0.
 
     The ideal groundhook damper pushes the wheel with ``-c_ground v_us``;
@@ -138,6 +171,8 @@ def groundhook(c_ground=1500.0, name="controller"):
     ----------
     c_ground : float, optional
         Groundhook damping (N s/m), >= 0; default 1500.
+    width : float, optional
+        Width (m^2/s^2) of the smooth indicator of ``-v_us v_rel > 0``.
     name : str, optional
         Block name.
 
@@ -147,15 +182,16 @@ def groundhook(c_ground=1500.0, name="controller"):
         Inputs ``v_us``, ``v_rel``; output ``F_desired``.
     """
     c_ground = check_value(c_ground, "c_ground", low=0.0)
+    width = check_value(width, "width", low=0.0)
 
     def law(s, p):
-        return np.where(-s["v_us"] * s["v_rel"] > 0.0, -p["c_ground"] * s["v_us"], 0.0)
+        return -p["c_ground"] * s["v_us"] * indicator(-s["v_us"] * s["v_rel"], p["width"])
 
-    return static_controller(law, ["v_us", "v_rel"], "F_desired", {"c_ground": c_ground},
-                             name, "groundhook")
+    return static_controller(law, ["v_us", "v_rel"], "F_desired",
+                             {"c_ground": c_ground, "width": width}, name, "groundhook")
 
 
-def hybrid_skyhook_groundhook(gain=3000.0, alpha=0.7, name="controller"):
+def hybrid_skyhook_groundhook(gain=3000.0, alpha=0.7, width=1e-3, name="controller"):
     """Hybrid skyhook-groundhook (Goncalves & Ahmadian 2003).
 
     ``F = gain (alpha s_sky + (1 - alpha) s_ground)`` with
@@ -168,6 +204,8 @@ def hybrid_skyhook_groundhook(gain=3000.0, alpha=0.7, name="controller"):
         Damping gain (N s/m), >= 0; default 3000.
     alpha : float, optional
         Weight of the skyhook part, in [0, 1]; default 0.7.
+    width : float, optional
+        Width (m^2/s^2) of the smooth indicators, >= 0; default 1e-3.
     name : str, optional
         Block name.
 
@@ -178,17 +216,19 @@ def hybrid_skyhook_groundhook(gain=3000.0, alpha=0.7, name="controller"):
     """
     gain = check_value(gain, "gain", low=0.0)
     alpha = check_value(alpha, "alpha", low=0.0, high=1.0)
+    width = check_value(width, "width", low=0.0)
 
     def law(s, p):
-        sky = np.where(s["v_s"] * s["v_rel"] > 0.0, s["v_s"], 0.0)
-        ground = np.where(-s["v_us"] * s["v_rel"] > 0.0, -s["v_us"], 0.0)
+        sky = s["v_s"] * indicator(s["v_s"] * s["v_rel"], p["width"])
+        ground = -s["v_us"] * indicator(-s["v_us"] * s["v_rel"], p["width"])
         return p["gain"] * (p["alpha"] * sky + (1.0 - p["alpha"]) * ground)
 
     return static_controller(law, ["v_s", "v_us", "v_rel"], "F_desired",
-                             {"gain": gain, "alpha": alpha}, name, "hybrid skyhook-groundhook")
+                             {"gain": gain, "alpha": alpha, "width": width}, name,
+                             "hybrid skyhook-groundhook")
 
 
-def add_controller(i_max=2.0, i_min=0.0, name="controller"):
+def add_controller(i_max=2.0, i_min=0.0, width=0.5, name="controller"):
     """Acceleration-driven damper, ADD (Savaresi et al. 2005).
 
     ``i_max`` if ``a_s v_rel > 0`` else ``i_min``: optimal for body
@@ -199,6 +239,8 @@ def add_controller(i_max=2.0, i_min=0.0, name="controller"):
     ----------
     i_max, i_min : float, optional
         Currents (A); 2 and 0 by default.
+    width : float, optional
+        Switching width on ``a_s v_rel`` (m^2/s^3), >= 0; default 0.5.
     name : str, optional
         Block name.
 
@@ -208,13 +250,13 @@ def add_controller(i_max=2.0, i_min=0.0, name="controller"):
         Inputs ``a_s``, ``v_rel``; output ``i_cmd``.
     """
     def law(s, p):
-        return np.where(s["a_s"] * s["v_rel"] > 0.0, p["i_max"], p["i_min"])
+        return switch(s["a_s"] * s["v_rel"], p, exact_on_zero=False)
 
-    return static_controller(law, ["a_s", "v_rel"], "i_cmd", _currents(i_min, i_max), name,
-                             "ADD")
+    return static_controller(law, ["a_s", "v_rel"], "i_cmd", _currents(i_min, i_max, width),
+                             name, "ADD")
 
 
-def sh_add(alpha=2 * np.pi * 1.7, i_max=2.0, i_min=0.0, name="controller"):
+def sh_add(alpha=2 * np.pi * 1.5, i_max=2.0, i_min=0.0, width=0.5, name="controller"):
     """Mixed skyhook-ADD (Savaresi & Spelta 2007).
 
     Skyhook (``v_s v_rel > 0``) where ``a_s^2 - alpha^2 v_s^2 <= 0``, i.e.
@@ -224,10 +266,15 @@ def sh_add(alpha=2 * np.pi * 1.7, i_max=2.0, i_min=0.0, name="controller"):
     Parameters
     ----------
     alpha : float, optional
-        Crossover frequency (rad/s), > 0; default 2 pi 1.7 (near the body
-        mode).
+        Crossover frequency (rad/s), > 0; default 2 pi 1.5 (just below the
+        body mode).
     i_max, i_min : float, optional
         Currents (A); 2 and 0 by default.
+    width : float, optional
+        Switching width (m^2/s^3), >= 0, applied to ``alpha v_s v_rel`` in
+        the skyhook region and to ``a_s v_rel`` in the ADD region (both in
+        the same unit); the regions blend over ``alpha width`` of
+        ``alpha^2 v_s^2 - a_s^2``. Default 0.5.
     name : str, optional
         Block name.
 
@@ -239,9 +286,13 @@ def sh_add(alpha=2 * np.pi * 1.7, i_max=2.0, i_min=0.0, name="controller"):
     alpha = check_value(alpha, "alpha", low=0.0, low_open=True)
 
     def law(s, p):
-        use_skyhook = s["a_s"] ** 2 - p["alpha"] ** 2 * s["v_s"] ** 2 <= 0.0
-        on = np.where(use_skyhook, s["v_s"] * s["v_rel"] > 0.0, s["a_s"] * s["v_rel"] > 0.0)
-        return np.where(on, p["i_max"], p["i_min"])
+        # Weight of the skyhook region, a smooth step on a_s^2 - alpha^2 v_s^2
+        # (exact region switch for width 0).
+        region = p["alpha"] ** 2 * s["v_s"] ** 2 - s["a_s"] ** 2
+        sky = indicator(region, p["width"] * p["alpha"], exact_on_zero=True)
+        function = (sky * p["alpha"] * s["v_s"] + (1.0 - sky) * s["a_s"]) * s["v_rel"]
+        return switch(function, p, exact_on_zero=False)
 
     return static_controller(law, ["a_s", "v_s", "v_rel"], "i_cmd",
-                             {"alpha": alpha, **_currents(i_min, i_max)}, name, "SH-ADD")
+                             {"alpha": alpha, **_currents(i_min, i_max, width)}, name,
+                             "SH-ADD")

@@ -14,7 +14,9 @@ def mr_quarter_car(damper=None, driver=None, params=None, name="mr_car"):
     ----------
     damper : control.NonlinearIOSystem, optional
         A damper block with inputs ``v_rel``, ``i`` and output ``F_MR``;
-        default :func:`mr_damper` (Choi, corrected coefficients). Pass
+        default :func:`mr_damper` (Choi, corrected coefficients) with the
+        loop-safe branch blend of :func:`mrcontrol.loop_branch`, which keeps
+        the car at rest from chattering. Pass
         ``mr_damper(SpencerBoucWen())`` for the Bouc-Wen model.
     driver : control.NonlinearIOSystem, optional
         A block with input ``i_cmd`` and output ``i``; default
@@ -40,10 +42,12 @@ def mr_quarter_car(damper=None, driver=None, params=None, name="mr_car"):
     ``simulate(mr_quarter_car(), step(0.1, 0.5), 4.0, inputs={"i_cmd": 1.0})``
     runs the passive car with the damper held at 1 A.
     """
-    from ..plant import quarter_car  # the plant module imports nothing of ours
+    # Imported here: the closed-loop module imports this package.
+    from ..closedloop import loop_branch
+    from ..plant import quarter_car
 
     plant = quarter_car(params)
-    damper = mr_damper() if damper is None else damper
+    damper = mr_damper(branch=loop_branch(params=params)) if damper is None else damper
     driver = current_driver() if driver is None else driver
     for block, ins, outs in ((damper, ("v_rel", "i"), ("F_MR",)),
                              (driver, ("i_cmd",), ("i",))):

@@ -1,0 +1,50 @@
+"""The tuned designs of ``mrcontrol tune`` against the paper's fuzzy controller.
+
+This is a correctness claim about the designs in ``TUNED_DESIGNS``, checked with
+the adaptive-step simulation of the interconnected closed loop (not with the
+batched simulator the tuner used).
+"""
+
+import pytest
+
+import mrcontrol
+from mrcontrol import PAPER_TABLE3, rms, simulate, tuned_closed_loop
+
+
+@pytest.fixture(scope="module")
+def passive():
+    return simulate(mrcontrol.quarter_car(), mrcontrol.paper_step(), 4.0)
+
+
+@pytest.fixture(scope="module")
+def tuned_skyhook():
+    return simulate(tuned_closed_loop("skyhook"), mrcontrol.paper_step(), 4.0)
+
+
+def _change(resp, reference, name):
+    return 100.0 * (rms(resp, name) / rms(reference, name) - 1.0)
+
+
+def test_tuned_skyhook_cuts_seat_acceleration_by_45_percent(passive, tuned_skyhook):
+    assert _change(tuned_skyhook, passive, "a_p") <= -45.0
+    # ... while suspension travel and dynamic tyre force are no worse.
+    assert rms(tuned_skyhook, "suspension_travel") <= rms(passive, "suspension_travel")
+    assert rms(tuned_skyhook, "tyre_force") <= rms(passive, "tyre_force")
+    # The paper's fuzzy controller reached -28.84 %.
+    assert _change(tuned_skyhook, passive, "a_p") < PAPER_TABLE3["improvement_percent"][
+        "seat_acceleration"]
+
+
+def test_tuned_fuzzy_beats_the_papers_fuzzy_design(passive):
+    tuned = simulate(tuned_closed_loop("fuzzy"), mrcontrol.paper_step(), 4.0)
+    # The default design reproduces the paper's -28.84 % to within 3 points
+    # (tests/test_paper.py); the tuned one is at least 10 points better.
+    printed = PAPER_TABLE3["improvement_percent"]["seat_acceleration"]
+    assert _change(tuned, passive, "a_p") < printed - 10.0
+    assert rms(tuned, "suspension_travel") <= rms(passive, "suspension_travel")
+    assert rms(tuned, "tyre_force") <= rms(passive, "tyre_force")
+
+
+def test_unknown_tuned_design():
+    with pytest.raises(ValueError, match="available: skyhook, fuzzy"):
+        mrcontrol.tuned_controller("pid")

@@ -1,0 +1,180 @@
+import control
+import numpy as np
+import pytest
+
+import mrcontrol
+from mrcontrol import (
+    CONTROLLERS,
+    add_controller,
+    closed_loop,
+    constant_current,
+    groundhook,
+    hybrid_skyhook_groundhook,
+    lqr_controller,
+    lqr_gains,
+    make_controller,
+    pid_controller,
+    sh_add,
+    simulate,
+    skyhook,
+    skyhook_on_off,
+)
+
+RNG = np.random.default_rng(3)
+SIGNALS = {name: RNG.normal(scale=scale, size=400) for name, scale in
+           [("v_s", 0.3), ("v_us", 0.8), ("v_rel", 0.8), ("a_s", 5.0)]}
+
+
+def _law(block, **signals):
+    u = np.array([signals[name] for name in block.input_labels]).reshape(-1, 400)
+    return block.outfcn(0.0, np.zeros((0, 400)), u, block.params)[0]
+
+
+def test_on_off_skyhook_switches_where_its_law_says():
+    s = SIGNALS
+    switch = s["v_s"] * s["v_rel"]
+    np.testing.assert_array_equal(_law(skyhook_on_off(i_max=1.5, i_min=0.2, width=0.0), **s),
+                                  np.where(switch >= 0, 1.5, 0.2))
+    # The smooth switch is the exact one beyond 3 widths: tanh(3) leaves
+    # (1 - tanh 3)/2 = 0.25 % of the current range.
+    smooth = _law(skyhook_on_off(i_max=1.5, i_min=0.2, width=1e-3), **s)
+    far = np.abs(switch) > 3e-3
+    np.testing.assert_allclose(smooth[far], np.where(switch >= 0, 1.5, 0.2)[far],
+                               atol=0.0025 * 1.3)
+    assert np.any(~far) and np.all((smooth >= 0.2) & (smooth <= 1.5))
+
+
+def test_add_switches_on_body_acceleration_times_piston_velocity():
+    s = SIGNALS
+    np.testing.assert_array_equal(_law(add_controller(width=0.0), **s),
+                                  np.where(s["a_s"] * s["v_rel"] > 0, 2.0, 0.0))
+
+
+def test_sh_add_is_skyhook_at_low_and_add_at_high_frequency():
+    s = SIGNALS
+    alpha = 2 * np.pi * 2.0
+    out = _law(sh_add(alpha=alpha, width=0.0), **s)
+    low = s["a_s"] ** 2 <= alpha**2 * s["v_s"] ** 2
+    expected = np.where(low, s["v_s"] * s["v_rel"] > 0, s["a_s"] * s["v_rel"] > 0) * 2.0
+    np.testing.assert_array_equal(out, expected)
+    assert 0 < low.sum() < low.size          # both regimes occur in the sample
+
+
+def test_continuous_laws_ask_only_for_dissipative_forces():
+    s = SIGNALS
+    exact = [skyhook(2500.0, width=0.0), groundhook(1200.0, width=0.0),
+             hybrid_skyhook_groundhook(3000.0, 0.5, width=0.0)]
+    for block in exact:
+        force = _law(block, **s)
+        assert np.all(force * s["v_rel"] >= 0)        # never asks the damper to push
+        assert np.any(force != 0)
+    ideal = np.where(s["v_s"] * s["v_rel"] > 0, 2500.0 * s["v_s"], 0.0)
+    np.testing.assert_allclose(_law(exact[0], **s), ideal)
+    # The smooth condition is the exact one beyond three widths (0.25 %).
+    far = np.abs(s["v_s"] * s["v_rel"]) > 3e-3
+    np.testing.assert_allclose(_law(skyhook(2500.0), **s)[far], ideal[far],
+                               atol=0.0025 * 2500.0 * np.abs(s["v_s"]).max())
+    # The hybrid law is skyhook at alpha = 1 and groundhook at alpha = 0.
+    np.testing.assert_allclose(_law(hybrid_skyhook_groundhook(2500.0, 1.0), **s),
+                               _law(skyhook(2500.0), **s))
+    np.testing.assert_allclose(_law(hybrid_skyhook_groundhook(1200.0, 0.0), **s),
+                               _law(groundhook(1200.0), **s))
+
+
+def test_parameters_are_prefixed_and_overridable():
+    block = skyhook(2000.0)
+    assert block.params == {"controller_c_sky": 2000.0, "controller_width": 1e-3}
+    s = SIGNALS
+    u = np.array([s["v_s"], s["v_rel"]])
+    doubled = block.outfcn(0.0, None, u, {"controller_c_sky": 4000.0})[0]
+    np.testing.assert_allclose(doubled, 2 * _law(block, **s))
+
+
+def test_lqr_gains_are_those_of_control_lqr_and_stabilise():
+    k = lqr_gains(seat_acceleration=1.0, suspension_travel=1e4, force=1e-6)
+    assert k.shape == (6,) and np.all(np.isfinite(k))
+    from mrcontrol.controllers.linear import _deflection_model
+    _, _, _, a_z, b_z = _deflection_model(None)
+    assert np.all(np.linalg.eigvals(a_z - b_z @ k[None, :]).real < 0)
+    # The deflection coordinates keep the passive dynamics: same eigenvalues.
+    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(a_z)),
+                               np.sort_complex(np.linalg.eigvals(
+                                   mrcontrol.passive_statespace().A)), rtol=1e-9)
+
+
+def test_pid_is_a_dynamic_block_with_named_states():
+    pid = pid_controller("v_s", kp=1000.0, ki=10.0, kd=5.0)
+    assert pid.state_labels == ["integral", "filtered"]
+    assert pid.output_labels == ["F_desired"]
+    with pytest.raises(ValueError, match="unknown signal 'speed'"):
+        pid_controller("speed")
+
+
+@pytest.mark.parametrize("factory,kwargs,match", [
+    (skyhook, {"c_sky": -1.0}, "c_sky"),
+    (skyhook_on_off, {"i_max": 0.0}, "i_max"),
+    (skyhook_on_off, {"i_min": 3.0}, "i_min"),
+    (hybrid_skyhook_groundhook, {"alpha": 1.5}, "alpha"),
+    (sh_add, {"alpha": np.nan}, "alpha"),
+    (constant_current, {"current": 2.5}, "current"),
+    (lqr_controller, {"mode": "bang"}, "mode"),
+])
+def test_bad_controller_parameters(factory, kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        factory(**kwargs)
+
+
+def test_unknown_controller_name_lists_the_available_ones():
+    with pytest.raises(ValueError, match="unknown controller 'skyhok'.*skyhook_on_off"):
+        make_controller("skyhok")
+    assert make_controller("passive") is None
+
+
+SHORT_STEP = mrcontrol.step(0.1, 0.2)
+SHORT_BUMP = mrcontrol.bump(0.1, 2.0, 10.0, 0.2)
+# Roads for the run-everything test: the event early, a short window after it.
+EARLY = {"step": mrcontrol.step(0.1, 0.05), "bump": mrcontrol.bump(0.1, 2.0, 10.0, 0.05)}
+
+
+@pytest.mark.parametrize("road", list(EARLY))
+@pytest.mark.parametrize("name", list(CONTROLLERS))
+def test_every_controller_runs_in_the_closed_loop(name, road):
+    loop = closed_loop(make_controller(name), damper=mrcontrol.paper_damper())
+    resp = simulate(loop, EARLY[road], 0.4)
+    assert np.all(np.isfinite(resp.outputs))
+    current = resp.outputs["i"]
+    assert current.min() >= 0.0 and current.max() <= 2.0
+    if "i_cmd" in loop.output_labels:
+        assert resp.outputs["i_cmd"].min() >= 0.0 and resp.outputs["i_cmd"].max() <= 2.0
+    if name != "passive":
+        # The damper really acts: its force is not identically zero.
+        assert np.abs(resp.outputs["F_MR"]).max() > 10.0
+
+
+def test_on_off_skyhook_switches_where_its_law_says_in_the_closed_loop():
+    resp = simulate(closed_loop(skyhook_on_off()), SHORT_STEP, 0.8)
+    v_s, v_rel, command = (resp.outputs[s] for s in ("v_s", "v_rel", "i_cmd"))
+    switch = v_s * v_rel
+    far = np.abs(switch) > 3e-3            # 3 switching widths (see above)
+    np.testing.assert_allclose(command[far], np.where(switch >= 0, 2.0, 0.0)[far],
+                               atol=0.0025 * 2.0)
+    assert 0 < np.count_nonzero(switch[far] > 0) < far.sum()
+
+
+def test_constant_current_bounds_of_the_mr_car():
+    # More current, more damping: body travel shrinks from 0 A to 2 A.
+    soft = simulate(closed_loop(constant_current(0.0)), SHORT_STEP, 0.8)
+    hard = simulate(closed_loop(constant_current(2.0)), SHORT_STEP, 0.8)
+    assert mrcontrol.rms(hard, "suspension_travel") < mrcontrol.rms(soft, "suspension_travel")
+    assert np.all(soft.outputs["i"] == 0.0) and np.all(hard.outputs["i"] == 2.0)
+
+
+def test_interconnect_never_reports_an_algebraic_loop_with_acceleration_feedback():
+    # ADD reads the body acceleration, which has direct feedthrough from the
+    # damper force; the sensor filter keeps the loop well posed.
+    loop = closed_loop(add_controller())
+    assert isinstance(loop, control.InterconnectedSystem)
+    assert "sensors" in [s.name for s in loop.syslist]
+    assert "sensors_a_s" in loop.state_labels
+    resp = simulate(loop, SHORT_BUMP, 0.3)
+    assert np.all(np.isfinite(resp.outputs))
