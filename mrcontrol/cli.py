@@ -10,23 +10,28 @@ from pathlib import Path
 __all__ = ["main"]
 
 
-def _write_plots(directory, table_systems):
+def _simulate_roads(systems):
+    from .paper import PAPER_DT, PAPER_DURATION, paper_bump, paper_step
+    from .simulation import simulate
+
+    return {road_name: {label: simulate(system, road, PAPER_DURATION, dt=PAPER_DT)
+                        for label, system in systems.items()}
+            for road_name, road in (("step", paper_step()), ("bump", paper_bump()))}
+
+
+def _write_plots(directory, runs):
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     from .analysis import plot_transmissibility, transmissibility
-    from .paper import PAPER_DT, PAPER_DURATION, paper_bump, paper_step
     from .plotting import plot_responses
-    from .simulation import simulate
 
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     written = []
-    for road_name, road in (("step", paper_step()), ("bump", paper_bump())):
-        responses = {label: simulate(system, road, PAPER_DURATION, dt=PAPER_DT)
-                     for label, system in table_systems.items()}
+    for road_name, responses in runs.items():
         cplt = plot_responses(responses, ("x_r", "a_p", "x_p"),
                               title=f"Response to the paper's {road_name}")
         path = directory / f"{road_name}_response.png"
@@ -46,7 +51,13 @@ def _paper(args):
     from .plant import quarter_car
 
     semi_active = paper_closed_loop()
-    table = paper_table(semi_active)
+    if args.plots:
+        runs = _simulate_roads({"passive": quarter_car(), "fuzzy (semi-active)": semi_active})
+        step = runs["step"]
+        table = paper_table(responses={"passive": step["passive"],
+                                       "semi_active": step["fuzzy (semi-active)"]})
+    else:
+        table = paper_table(semi_active)
     if args.json:
         print(json.dumps(paper_table_json(table), indent=2))
     else:
@@ -55,8 +66,7 @@ def _paper(args):
         print("paper's printed improvements (%): "
               + ", ".join(f"{k} {v:+.2f}" for k, v in printed.items()))
     if args.plots:
-        systems = {"passive": quarter_car(), "fuzzy (semi-active)": semi_active}
-        for path in _write_plots(args.plots, systems):
+        for path in _write_plots(args.plots, runs):
             print(f"wrote {path}", file=sys.stderr)
     return 0
 
@@ -127,7 +137,7 @@ def main(argv=None):
     args = parser.parse_args(argv)
     try:
         return args.func(args)
-    except ValueError as error:
+    except (ValueError, OSError) as error:
         print(f"mrcontrol {args.command}: {error}", file=sys.stderr)
         return 2
 

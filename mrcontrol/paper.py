@@ -148,7 +148,7 @@ def paper_metrics(response):
     return {key: rms(response, output) for key, (output, _) in PAPER_METRICS.items()}
 
 
-def paper_table(semi_active="paper", params=None):
+def paper_table(semi_active="paper", params=None, responses=None):
     """Simulate the paper's step and tabulate its Table 3.
 
     Parameters
@@ -159,6 +159,10 @@ def paper_table(semi_active="paper", params=None):
         gives only the passive column.
     params : QuarterCarParams, optional
         Plant parameters of the passive car; the paper's by default.
+    responses : dict, optional
+        Responses to :func:`paper_step` already simulated, by column name
+        (``"passive"``, ``"semi_active"``); those given are not simulated
+        again.
 
     Returns
     -------
@@ -166,16 +170,24 @@ def paper_table(semi_active="paper", params=None):
         Columns ``"passive"`` (the baseline) and, if given,
         ``"semi_active"``.
     """
-    road = paper_step()
-    columns = {"passive": paper_metrics(
-        simulate(quarter_car(params), road, PAPER_DURATION, dt=PAPER_DT))}
+    responses = dict(responses or {})
+    unknown = set(responses) - {"passive", "semi_active"}
+    if unknown:
+        raise ValueError(f"responses: unknown column(s) {sorted(unknown)}; "
+                         "use 'passive' and 'semi_active'")
     if isinstance(semi_active, str):
         if semi_active != "paper":
             raise ValueError(f"semi_active must be a system, 'paper' or None, got {semi_active!r}")
-        semi_active = paper_closed_loop(params=params)
-    if semi_active is not None:
-        columns["semi_active"] = paper_metrics(
-            simulate(semi_active, road, PAPER_DURATION, dt=PAPER_DT))
+        semi_active = None if "semi_active" in responses else paper_closed_loop(params=params)
+    systems = {"passive": quarter_car(params), "semi_active": semi_active}
+    if semi_active is None and "semi_active" not in responses:
+        del systems["semi_active"]
+    road = paper_step()
+    for name, system in systems.items():
+        if name not in responses and system is not None:
+            responses[name] = simulate(system, road, PAPER_DURATION, dt=PAPER_DT)
+    columns = {name: paper_metrics(responses[name])
+               for name in ("passive", "semi_active") if name in responses}
     labels = {key: label for key, (_, label) in PAPER_METRICS.items()}
     return PerformanceTable(
         columns, baseline="passive", labels=labels,

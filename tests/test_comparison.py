@@ -94,7 +94,7 @@ def test_batch_columns_are_independent_scenarios():
 
 
 def test_tune_finds_a_better_skyhook_on_a_short_road():
-    result = tune(skyhook(500.0), {"c_sky": (500.0, 8000.0)}, SHORT_STEP, 0.8,
+    result = tune(skyhook(500.0), {"c_sky": (500.0, 8000.0)}, SHORT_STEP, 0.5,
                   maxiter=2, popsize=4, seed=1)
     assert 500.0 <= result.parameters["c_sky"] <= 8000.0
     assert result.block_params == {"controller_c_sky": result.parameters["c_sky"]}

@@ -140,7 +140,9 @@ EARLY = {"step": mrcontrol.step(0.1, 0.05), "bump": mrcontrol.bump(0.1, 2.0, 10.
 @pytest.mark.parametrize("name", list(CONTROLLERS))
 def test_every_controller_runs_in_the_closed_loop(name, road):
     loop = closed_loop(make_controller(name), damper=mrcontrol.paper_damper())
-    resp = simulate(loop, EARLY[road], 0.4)
+    # Looser tolerances than the defaults: this checks that every law runs
+    # and respects its current range, not the accuracy of the response.
+    resp = simulate(loop, EARLY[road], 0.4, solve_ivp_kwargs={"rtol": 1e-4, "atol": 1e-7})
     assert np.all(np.isfinite(resp.outputs))
     current = resp.outputs["i"]
     assert current.min() >= 0.0 and current.max() <= 2.0

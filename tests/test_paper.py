@@ -60,6 +60,8 @@ def test_passive_only_table_has_null_columns():
     assert data["semi_active"] is None and data["improvement_percent"] is None
     with pytest.raises(ValueError, match="semi_active"):
         paper_table(semi_active="fuzzy")
+    with pytest.raises(ValueError, match="responses"):
+        paper_table(responses={"fuzzy": None})
 
 
 def test_cli_paper_json_and_plots(capsys, tmp_path, table):
