@@ -93,6 +93,13 @@ class _FusedLoop:
             return None
         return np.asarray(block.updfcn(t, x[self.slices[key]], u, self.params), dtype=float)
 
+    @staticmethod
+    def _inputs(block, signals, n):
+        """Input array of a block, ordered by its own input labels."""
+        if not block.input_labels:
+            return np.zeros((0, n))
+        return np.stack([np.broadcast_to(signals[name], (n,)) for name in block.input_labels])
+
     def evaluate(self, t, x, road):
         """State derivative and the recorded signals at one stage."""
         b, n = self.blocks, x.shape[1]
@@ -102,30 +109,35 @@ class _FusedLoop:
         if b.controller is None:
             force, current = zero, zero
         else:
-            free = dict(zip(OUTPUT_NAMES, b.plant.outfcn(t, plant_x, np.stack([road, zero]),
-                                                         self.params)))
+            # Plant outputs without feedthrough do not depend on F_MR.
+            signals = {"x_r": road, "F_MR": zero}
+            free = dict(zip(OUTPUT_NAMES, b.plant.outfcn(
+                t, plant_x, self._inputs(b.plant, signals, n), self.params)))
+            signals.update(free)
             measured = dict(free)
             if b.sensors is not None:
                 measured.update(zip(b.sensors.output_labels,
                                     self._out("sensors", t, x, np.zeros((0, n)))))
-            u_c = np.array([measured[s] for s in b.controller.input_labels]).reshape(-1, n)
+            u_c = self._inputs(b.controller, measured, n)
             command = self._out("controller", t, x, u_c)
             derivatives["controller"] = self._upd("controller", t, x, u_c)
+            signals[b.controller.output_labels[0]] = command[0]
             if b.inverse is not None:
-                u_inv = np.stack([command[0], free["v_rel"]])
+                u_inv = self._inputs(b.inverse, signals, n)
                 derivatives["inverse"] = self._upd("inverse", t, x, u_inv)
-                command = self._out("inverse", t, x, u_inv)
-            derivatives["driver"] = self._upd("driver", t, x, command)
-            current = self._out("driver", t, x, command)[0]
-            u_d = np.stack([free["v_rel"], current])
+                signals["i_cmd"] = self._out("inverse", t, x, u_inv)[0]
+            u_drv = self._inputs(b.driver, signals, n)
+            derivatives["driver"] = self._upd("driver", t, x, u_drv)
+            current = signals["i"] = self._out("driver", t, x, u_drv)[0]
+            u_d = self._inputs(b.damper, signals, n)
             derivatives["damper"] = self._upd("damper", t, x, u_d)
             force = self._out("damper", t, x, u_d)[0]
-        u_plant = np.stack([road, force])
+        u_plant = self._inputs(b.plant, {"x_r": road, "F_MR": force}, n)
         derivatives["plant"] = b.plant.updfcn(t, plant_x, u_plant, self.params)
         outputs = np.asarray(b.plant.outfcn(t, plant_x, u_plant, self.params))
         if b.sensors is not None:
-            signals = dict(zip(OUTPUT_NAMES, outputs), F_MR=force)
-            u_s = np.array([signals[s] for s in b.sensors.input_labels]).reshape(-1, n)
+            sensed = dict(zip(OUTPUT_NAMES, outputs), F_MR=force)
+            u_s = self._inputs(b.sensors, sensed, n)
             derivatives["sensors"] = self._upd("sensors", t, x, u_s)
         dx = np.empty_like(x)
         for key, _ in self.order:

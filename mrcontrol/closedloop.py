@@ -328,7 +328,8 @@ def closed_loop(controller, damper=None, params=None, *, i_max=None, inverse_mod
     -------
     control.InterconnectedSystem
         Input ``x_r``; outputs every plant output, ``F_MR`` (N) and ``i``
-        (A), plus the controller's output (``F_desired`` or ``i_cmd``).
+        (A), plus the controller's output (``F_desired`` or ``i_cmd``) and,
+        for a force controller, the inverse model's ``i_cmd``.
 
     Raises
     ------
@@ -359,8 +360,11 @@ def closed_loop(controller, damper=None, params=None, *, i_max=None, inverse_mod
             inplist=["plant.x_r"], inputs=["x_r"],
             outlist=[*outputs, "no_damper.F_MR", "no_damper.i"], outputs=labels, name=name)
     command = blocks.controller.output_labels[0]
+    extra_list, extra = [f"controller.{command}"], [command]
+    if blocks.inverse is not None:
+        extra_list, extra = [*extra_list, "inverse.i_cmd"], [*extra, "i_cmd"]
     return control.interconnect(
         blocks.systems(), connections=blocks.connections(),
         inplist=["plant.x_r"], inputs=["x_r"],
-        outlist=[*outputs, "damper.F_MR", "driver.i", f"controller.{command}"],
-        outputs=[*labels, command], name=name)
+        outlist=[*outputs, "damper.F_MR", "driver.i", *extra_list],
+        outputs=[*labels, *extra], name=name)

@@ -6,7 +6,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from .closedloop import closed_loop
-from .controllers import make_controller
+from .controllers import CONTROLLERS, make_controller
 from .metrics import COMPARISON_METRICS, PerformanceTable, response_metrics
 from .plotting import plot_responses
 from .roads import check_road
@@ -56,8 +56,6 @@ class Comparison:
 
 
 def _systems(controllers, damper, params, loop_options):
-    if isinstance(controllers, str):
-        controllers = [controllers]
     if isinstance(controllers, dict):
         items = list(controllers.items())
     else:
@@ -127,9 +125,11 @@ def compare(controllers, road, duration, *, baseline="passive", metrics=None, da
     ['passive', 'skyhook_on_off']
     """
     road = check_road(road)
-    if isinstance(controllers, (list, tuple)) and baseline is not None \
-            and baseline not in controllers:
-        controllers = [baseline, *controllers]
+    if isinstance(controllers, str):
+        controllers = [controllers]
+    if baseline is not None and baseline not in controllers and baseline in CONTROLLERS:
+        controllers = ({baseline: baseline, **controllers} if isinstance(controllers, dict)
+                       else [baseline, *controllers])
     systems = _systems(controllers, damper, params, loop_options)
     if baseline is not None and baseline not in systems:
         raise ValueError(

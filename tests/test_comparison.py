@@ -50,6 +50,30 @@ def test_comparison_plots(result):
     assert len(ax.patches) == 2 * len(result.table.metrics)
 
 
+def test_baseline_is_added_for_a_name_or_a_dict():
+    single = compare("constant_0A", SHORT_STEP, 0.3)
+    assert single.table.columns == ["passive", "constant_0A"]
+    named = compare({"soft": mrcontrol.constant_current(0.0)}, SHORT_STEP, 0.3)
+    assert named.table.columns == ["passive", "soft"]
+
+
+def test_batch_feeds_block_inputs_by_name():
+    # A damper block whose inputs come in the other order must see the same
+    # signals in the batched simulator as in interconnect.
+    def force(t, x, u, p):
+        i, v_rel = u[0], u[1]
+        return np.reshape(1000.0 * v_rel * (1.0 + i), (1, *np.shape(v_rel)))
+
+    damper = control.nlsys(None, force, inputs=["i", "v_rel"], outputs=["F_MR"],
+                           name="damper")
+    controller = mrcontrol.constant_current(2.0)
+    road = mrcontrol.step(0.05, 0.05)
+    reference = simulate(closed_loop(controller, damper=damper), road, 0.3)
+    batch = simulate_batch(controller, road, 0.3, damper=damper)
+    scale = np.abs(reference.outputs["a_p"]).max()
+    assert np.abs(batch["a_p"][0] - reference.outputs["a_p"]).max() <= 2e-3 * scale
+
+
 def test_compare_bad_input():
     with pytest.raises(ValueError, match="unknown controller 'skyhok'.*available"):
         compare(["skyhok"], SHORT_STEP, 0.5)

@@ -44,6 +44,13 @@ def test_on_off_skyhook_switches_where_its_law_says():
     assert np.any(~far) and np.all((smooth >= 0.2) & (smooth <= 1.5))
 
 
+def test_exact_switch_survives_per_column_widths():
+    from mrcontrol.controllers.semiactive import indicator
+    out = indicator(np.array([0.0, 0.0, -1.0]), np.array([0.0, 1e-3, 0.0]),
+                    exact_on_zero=True)
+    np.testing.assert_array_equal(out, [1.0, 0.5, 0.0])
+
+
 def test_add_switches_on_body_acceleration_times_piston_velocity():
     s = SIGNALS
     np.testing.assert_array_equal(_law(add_controller(width=0.0), **s),
@@ -146,8 +153,11 @@ def test_every_controller_runs_in_the_closed_loop(name, road):
     assert np.all(np.isfinite(resp.outputs))
     current = resp.outputs["i"]
     assert current.min() >= 0.0 and current.max() <= 2.0
-    if "i_cmd" in loop.output_labels:
-        assert resp.outputs["i_cmd"].min() >= 0.0 and resp.outputs["i_cmd"].max() <= 2.0
+    if name != "passive":
+        # The command itself (before the driver's saturation), from the law
+        # or from the inverse model of a force law, stays in [0, i_max].
+        command = resp.outputs["i_cmd"]
+        assert command.min() >= 0.0 and command.max() <= 2.0
     if name != "passive":
         # The damper really acts: its force is not identically zero.
         assert np.abs(resp.outputs["F_MR"]).max() > 10.0

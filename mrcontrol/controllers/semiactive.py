@@ -71,10 +71,12 @@ def indicator(s, width, exact_on_zero=False):
     With ``width = 0`` the exact step (1 at ``s = 0`` when
     ``exact_on_zero``).
     """
+    exact = ((s >= 0.0) if exact_on_zero else (s > 0.0)).astype(float)
     if np.all(width == 0):
-        return ((s >= 0.0) if exact_on_zero else (s > 0.0)).astype(float)
-    width = np.where(width > 0, width, np.finfo(float).tiny)
-    return 0.5 * (1.0 + np.tanh(s / width))
+        return exact
+    # Per-column widths (batches): the exact step where a width is zero.
+    smooth = 0.5 * (1.0 + np.tanh(s / np.where(width > 0, width, 1.0)))
+    return np.where(width > 0, smooth, exact)
 
 
 def switch(s, p, exact_on_zero=True):
