@@ -5,7 +5,9 @@ paper's step), it times
 
 * the python-control engine (adaptive RK45 at the default tolerances), the
   anchor, at N = 1;
-* the numpy and JAX engines at N = 1, 100 and 10,000 scenarios, each
+* the numpy and JAX engines at N = 1, 100 and 10,000 scenarios, for the
+  continuous loops and the same loops with the ECU sampled at 1 kHz
+  (``sample_time=1e-3``, against the continuous anchor), each
   scenario with its own body mass and controller gain (the JAX figures warm,
   after a first call whose time, compilation included, is printed too);
 
@@ -30,13 +32,23 @@ import mrcontrol
 METRICS = ("a_p", "a_s", "x_p", "seat_travel")
 
 
-def _loops():
+def _loops(sampled):
     damper = mrcontrol.paper_damper()
-    return {
+    loops = {
         "paper fuzzy": (mrcontrol.paper_closed_loop(), "controller_force_scale", 1500.0),
         "skyhook": (mrcontrol.closed_loop(mrcontrol.skyhook(4000.0), damper=damper),
                     "controller_c_sky", 4000.0),
     }
+    if sampled:
+        # The same loops with the ECU (controller, inverse) sampled at 1 kHz; their
+        # anchor is still the continuous loop on python-control, so the metric
+        # difference includes the effect of the hold itself.
+        loops["fuzzy 1 kHz"] = (mrcontrol.paper_closed_loop(sample_time=1e-3),
+                                "controller_force_scale", 1500.0)
+        loops["skyhook 1 kHz"] = (mrcontrol.closed_loop(mrcontrol.skyhook(4000.0),
+                                                        damper=damper, sample_time=1e-3),
+                                  "controller_c_sky", 4000.0)
+    return loops
 
 
 def _metrics(response, trace=None):
@@ -51,18 +63,24 @@ def main(argv=None):
                         choices=["numpy", "jax"])
     parser.add_argument("--numpy-max", type=int, default=10000,
                         help="largest N run on the numpy engine")
+    parser.add_argument("--no-sampled", action="store_true",
+                        help="skip the loops with a controller sampled at 1 kHz")
     args = parser.parse_args(argv)
     road, duration = mrcontrol.paper_step(), mrcontrol.PAPER_DURATION
     print(f"engines available: {', '.join(mrcontrol.available_engines())}")
-    print(f"{'loop':12s} {'engine':15s} {'N':>6s} {'first s':>9s} {'s/scenario':>11s} "
+    print(f"{'loop':13s} {'engine':15s} {'N':>6s} {'first s':>9s} {'s/scenario':>11s} "
           f"{'speed-up':>9s} {'max metric diff':>16s}")
-    for label, (loop, gain_key, gain) in _loops().items():
-        start = time.perf_counter()
-        anchor = mrcontrol.simulate(loop, road, duration, engine="python-control")
-        anchor_cost = time.perf_counter() - start
-        reference = _metrics(anchor)
-        print(f"{label:12s} {'python-control':15s} {1:6d} {anchor_cost:9.3f} "
-              f"{anchor_cost:11.4f} {1.0:9.1f} {0.0:16.2e}")
+    anchors = {}
+    for label, (loop, gain_key, gain) in _loops(not args.no_sampled).items():
+        continuous = label.split(" 1 kHz")[0].replace("fuzzy", "paper fuzzy") \
+            if "1 kHz" in label else label
+        if continuous not in anchors:
+            start = time.perf_counter()
+            anchor = mrcontrol.simulate(loop, road, duration, engine="python-control")
+            anchors[continuous] = (time.perf_counter() - start, _metrics(anchor))
+            print(f"{label:13s} {'python-control':15s} {1:6d} {anchors[continuous][0]:9.3f} "
+                  f"{anchors[continuous][0]:11.4f} {1.0:9.1f} {0.0:16.2e}")
+        anchor_cost, reference = anchors[continuous]
         for engine in args.engines:
             for n in args.sizes:
                 if engine == "numpy" and n > args.numpy_max:
@@ -84,7 +102,7 @@ def main(argv=None):
                     cost = time.perf_counter() - start
                 per = cost / n
                 diff = np.max(np.abs(_metrics(batch, nominal) - reference) / reference)
-                print(f"{label:12s} {engine:15s} {n:6d} {first:9.3f} {per:11.6f} "
+                print(f"{label:13s} {engine:15s} {n:6d} {first:9.3f} {per:11.6f} "
                       f"{anchor_cost / per:9.1f} {diff:16.2e}", flush=True)
 
 

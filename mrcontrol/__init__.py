@@ -30,6 +30,7 @@ from . import (  # noqa: F401  (subpackages such as faults stay namespaced)
     roadholding,
     roads,
     safety,
+    sampling,
     signals,
     simulation,
     studies,
@@ -60,6 +61,7 @@ from .registry import *  # noqa: F403
 from .roadholding import *  # noqa: F403
 from .roads import *  # noqa: F403
 from .safety import *  # noqa: F403
+from .sampling import *  # noqa: F403
 from .signals import *  # noqa: F403
 from .simulation import *  # noqa: F403
 from .studies import *  # noqa: F403

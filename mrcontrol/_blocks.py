@@ -57,7 +57,15 @@ from array_api_compat import array_namespace
 from ._checks import block_name
 
 __all__ = ["BlockInfo", "ParameterKeys", "make_block", "block_info", "namespace", "renamed",
-           "is_numpy"]
+           "is_numpy", "sample_time", "SAMPLE_TIME_ATTRIBUTE"]
+
+#: Attribute of a block that :func:`mrcontrol.sampled` sets to its sample time.
+SAMPLE_TIME_ATTRIBUTE = "mrcontrol_sample_time"
+
+
+def sample_time(block):
+    """The sample time (s) of a block marked by :func:`mrcontrol.sampled`, else ``None``."""
+    return getattr(block, SAMPLE_TIME_ATTRIBUTE, None)
 
 
 @dataclass(frozen=True)

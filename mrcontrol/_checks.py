@@ -9,12 +9,14 @@ from __future__ import annotations
 
 import math
 import numbers
+import os
 from collections.abc import Iterable, Mapping
+from pathlib import Path
 
 import numpy as np
 
 __all__ = ["real", "positive", "integer", "choice", "real_array", "range_text", "block_name",
-           "at_most", "sequence", "mapping"]
+           "at_most", "sequence", "mapping", "file_path"]
 
 
 def range_text(low=None, high=None, low_open=False, high_open=False):
@@ -131,3 +133,18 @@ def real_array(value, name, *, low=None, high=None, low_open=False, high_open=Fa
         raise ValueError(
             f"{name} must be {range_text(low, high, low_open, high_open)}, got {first!r}")
     return arr
+
+
+def file_path(value, name):
+    """``value`` as a :class:`pathlib.Path`: a non-empty ``str`` or ``os.PathLike`` of one.
+
+    Whether the path exists is left to the caller (an ``OSError`` there).
+    """
+    text = os.fspath(value) if isinstance(value, (str, os.PathLike)) else None
+    if not isinstance(text, str):
+        raise TypeError(f"{name} must be a path (a str or os.PathLike), got "
+                        f"{type(value).__name__}")
+    if not text or "\0" in text:
+        raise ValueError(f"{name} must be a non-empty path without NUL characters, "
+                         f"got {text!r}")
+    return Path(text)

@@ -12,6 +12,7 @@ import numpy as np
 from ._checks import choice, real, real_array
 from .params import QuarterCarParams
 from .plant import passive_statespace
+from .plotting import _LINESTYLES, _gain_unit, _plot_gains, _styles
 from .signals import OUTPUT_NAMES, check_signal_names
 
 __all__ = [
@@ -195,37 +196,84 @@ def transmissibility(params=None, outputs=DEFAULT_TRANSMISSIBILITY_OUTPUTS, omeg
         inputs=["x_r"], outputs=outputs, name="transmissibility")
 
 
-def plot_transmissibility(data=None, *, ax=None, title=None, **kwargs):
-    """Bode magnitude of a transmissibility in Hz and dB.
+def plot_transmissibility(data=None, *, phase=False, Hz=True, dB=False, ax=None, title=None,
+                          figsize=None):
+    """Gains of a transmissibility, displacement ratios and accelerations apart.
 
-    A thin layer over :func:`control.bode_plot` with ``Hz=True``,
-    ``dB=True``, no phase and all outputs overlaid, so that the usual
-    python-control options (``ax``, ``label``, ``title``...) apply.
+    The gains from the road displacement have different units: a
+    displacement over ``x_r`` is dimensionless, an acceleration over
+    ``x_r`` is in 1/s^2 (a velocity in 1/s, a force in N/m). Each unit gets
+    its own column of axes, never one y-axis for two units, with the unit
+    in its label; magnitudes are on log-log axes (or in dB).
 
     Parameters
     ----------
-    data : control.FrequencyResponseData, optional
-        Result of :func:`transmissibility`; computed with the defaults if
-        omitted.
-    ax : matplotlib.axes.Axes, optional
-        Axes to draw in.
+    data : control.FrequencyResponseData or dict, optional
+        Result of :func:`transmissibility` (every output drawn; computed
+        with the defaults if omitted), or ``{label: frd}`` to compare
+        several, each label in its colour (:func:`mrcontrol.controller_color`).
+    phase : bool, optional
+        Add a row of phase axes (deg) under the magnitudes; default False.
+    Hz : bool, optional
+        Frequency in Hz (default) or rad/s.
+    dB : bool, optional
+        Magnitude in dB (re 1 of the axes' unit) rather than on a log
+        scale; default False.
+    ax : array of matplotlib.axes.Axes, optional
+        Axes to draw in, of the shape of the figure (``(1 + phase,
+        n_units)``); by default a new figure with constrained layout and the
+        legend right of the axes.
     title : str, optional
         Figure title; ``"Transmissibility from x_r"`` by default.
-    **kwargs
-        Passed to :func:`control.bode_plot`.
+    figsize : (float, float), optional
+        Size of a new figure (inches).
 
     Returns
     -------
     control.ControlPlot
+        ``axes`` and ``lines`` of shape ``(1 + phase, n_units)``: row 0 the
+        magnitudes, row 1 the phases; the columns in the order
+        dimensionless, 1/s, 1/s^2, N/m. (Earlier versions drew every
+        output on one :func:`control.bode_plot` axes, in dB.)
+
+    Raises
+    ------
+    TypeError
+        If ``data`` is not a frequency response or a dict of them.
+    ValueError
+        If a dict is empty or ``ax`` has another number of axes.
+
+    Examples
+    --------
+    >>> import mrcontrol
+    >>> cplt = mrcontrol.plot_transmissibility(phase=True)
+    >>> cplt.axes.shape, cplt.axes[0, 1].get_ylabel()
+    ((2, 2), '|a / x_r| (1/s^2)')
     """
     if data is None:
         data = transmissibility()
-    if not isinstance(data, control.FrequencyResponseData):
-        raise TypeError(
-            f"data must be a control.FrequencyResponseData, got {type(data).__name__}")
-    kwargs.setdefault("Hz", True)
-    kwargs.setdefault("dB", True)
-    kwargs.setdefault("plot_phase", False)
-    kwargs.setdefault("overlay_outputs", True)
-    return control.bode_plot(
-        data, ax=ax, title=title or "Transmissibility from x_r", **kwargs)
+    single = isinstance(data, control.FrequencyResponseData)
+    if not single and not (isinstance(data, dict) and all(
+            isinstance(d, control.FrequencyResponseData) for d in data.values())):
+        raise TypeError("data must be a control.FrequencyResponseData or a dict "
+                        f"{{label: FrequencyResponseData}}, got {type(data).__name__}")
+    if not single and not data:
+        raise ValueError("data must hold at least one frequency response")
+    curves = []
+    if single:
+        for k, output in enumerate(data.output_labels):
+            curves.append((f"{output}/x_r", data, output, {"color": f"C{k}"}))
+    else:
+        styles = _styles([str(label) for label in data])
+        for label, frd in data.items():
+            style, seen = styles[str(label)], {}
+            several = len(frd.output_labels) > 1
+            start = _LINESTYLES.index(style["linestyle"])
+            for output in frd.output_labels:      # outputs in one axes: other line styles
+                unit = _gain_unit(output)[0]
+                j = seen[unit] = seen.get(unit, -1) + 1
+                curves.append((f"{label}: {output}/x_r" if several else str(label), frd, output,
+                               {"color": style["color"],
+                                "linestyle": _LINESTYLES[(start + j) % len(_LINESTYLES)]}))
+    return _plot_gains(curves, phase=phase, Hz=Hz, dB=dB, ax=ax, figsize=figsize,
+                       title="Transmissibility from x_r" if title is None else title)

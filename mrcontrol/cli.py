@@ -19,9 +19,12 @@ from pathlib import Path
 
 __all__ = ["main"]
 
-#: Dampers of ``mrcontrol compare --damper``: the paper's (the CLI's default,
-#: which reproduces Table 3) and the Python API's default.
-DAMPERS = ("paper", "viscous")
+#: Dampers of ``mrcontrol compare --damper``: ``"default"``, the default damper
+#: of the Python API (``ChoiPolynomialDamper()``, which ``mrcontrol.compare``
+#: and ``closed_loop`` use) and so of the CLI too; ``"paper"``,
+#: ``mrcontrol.paper_damper()``, which reproduces Table 3 (``mrcontrol paper``
+#: always uses it); ``"viscous"``, the earlier name of ``"default"``.
+DAMPERS = ("default", "paper", "viscous")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -106,12 +109,12 @@ def _write_plots(directory, runs):
         cplt = plot_responses(responses, ("x_r", "a_p", "x_p"),
                               title=f"Response to the paper's {road_name}")
         path = directory / f"{road_name}_response.png"
-        cplt.figure.savefig(path, dpi=120)
+        cplt.figure.savefig(path, dpi=120, bbox_inches="tight")
         plt.close(cplt.figure)
         written.append(path)
     cplt = plot_transmissibility(transmissibility())
     path = directory / "transmissibility.png"
-    cplt.figure.savefig(path, dpi=120)
+    cplt.figure.savefig(path, dpi=120, bbox_inches="tight")
     plt.close(cplt.figure)
     written.append(path)
     return written
@@ -211,10 +214,11 @@ def _parser():
                      help="comma-separated names (default: all): " + ", ".join(CONTROLLERS))
     cmp.add_argument("--road", choices=("step", "bump"), default="step")
     cmp.add_argument("--duration", type=float, default=4.0, help="simulated time (s)")
-    cmp.add_argument("--damper", choices=DAMPERS, default="paper",
-                     help="'paper' (default): mrcontrol.paper_damper(), which reproduces "
-                          "Table 3; 'viscous': ChoiPolynomialDamper(), the default of "
-                          "mrcontrol.compare() and closed_loop()")
+    cmp.add_argument("--damper", choices=DAMPERS, default="default",
+                     help="'default': ChoiPolynomialDamper(), the default damper of "
+                          "mrcontrol.compare() and closed_loop(); 'paper': "
+                          "mrcontrol.paper_damper(), which reproduces Table 3 (as "
+                          "'mrcontrol paper' does); 'viscous': same as 'default'")
     cmp.add_argument("--json", action="store_true", help="print the table as JSON")
     cmp.set_defaults(func=_compare)
     tune = sub.add_parser("tune", help="tune a controller on the paper's car and step")

@@ -24,22 +24,26 @@ what keeps the loop free of algebraic loops.
 
 from __future__ import annotations
 
-import warnings
+import dataclasses
 from dataclasses import dataclass, field
 
 import control
-import numpy as np
 
-from ._blocks import block_info, make_block, namespace, renamed
-from ._checks import positive
-from .damper import (
-    ChoiPolynomialDamper,
-    current_driver,
-    damper_inverse,
-    loop_branch,
-    mr_damper,
+from ._blocks import block_info, renamed
+from ._checks import at_most, positive, sequence
+from .damper import ChoiPolynomialDamper, current_driver, damper_inverse, loop_branch, mr_damper
+from .damper.model import as_damper_model
+from .loop_parts import (
+    DEFAULT_SENSOR_BANDWIDTH,
+    _check_faults,
+    _damper_and_inverse,
+    _two_branch,
+    _zero_damper,
+    controller_kind,
+    sensors,
 )
 from .plant import quarter_car
+from .sampling import MAX_SAMPLE_TIME, sampled
 from .signals import FILTERED_SIGNALS, OUTPUT_NAMES, SENSOR_SIGNALS
 
 __all__ = [
@@ -51,70 +55,6 @@ __all__ = [
     "controller_kind",
     "mr_quarter_car",
 ]
-
-#: Default sensor bandwidth (Hz) of the filtered signals.
-DEFAULT_SENSOR_BANDWIDTH = 100.0
-
-
-def sensors(signals, bandwidth=DEFAULT_SENSOR_BANDWIDTH, name="sensors"):
-    """First-order sensor filters ``y' = (u - y) / tau`` with ``tau = 1/(2 pi f_c)``.
-
-    Parameters
-    ----------
-    signals : sequence of str
-        Measured signals; inputs and outputs of the block have these names.
-    bandwidth : float, optional
-        Cut-off frequency ``f_c`` (Hz), default 100 Hz.
-    name : str, optional
-        Block name.
-
-    Returns
-    -------
-    control.NonlinearIOSystem
-        One state per signal (the measurement); broadcasts over a trailing
-        batch axis.
-    """
-    signals = list(signals)
-    bandwidth = positive(bandwidth, "sensor_bandwidth")
-    tau = 1.0 / (2.0 * np.pi * bandwidth)
-
-    def updfcn(t, x, u, params):
-        return (u - x) / tau
-
-    def outfcn(t, x, u, params):
-        return 1.0 * x
-
-    return make_block(updfcn, outfcn, inputs=signals, outputs=signals, states=signals,
-                      name=name, feedthrough={},
-                      rebuild=lambda new: sensors(signals, bandwidth, new),
-                      key=("sensors", tuple(signals), tau))
-
-
-def controller_kind(controller):
-    """``"force"`` if a controller outputs ``F_desired``, ``"current"`` for ``i_cmd``.
-
-    Parameters
-    ----------
-    controller : control.NonlinearIOSystem
-        A controller block.
-
-    Returns
-    -------
-    str
-
-    Raises
-    ------
-    ValueError
-        If the block has neither output (or both).
-    """
-    outputs = set(controller.output_labels)
-    if outputs == {"F_desired"}:
-        return "force"
-    if outputs == {"i_cmd"}:
-        return "current"
-    raise ValueError(
-        f"controller {controller.name!r} must have exactly one output, 'F_desired' (N) or "
-        f"'i_cmd' (A); it has {controller.output_labels}")
 
 
 @dataclass
@@ -129,13 +69,21 @@ class LoopBlocks:
     controller : control.NonlinearIOSystem or None
         The controller, ``None`` for the passive car.
     inverse : control.NonlinearIOSystem or None
-        Inverse damper model, present when the controller outputs a force.
+        Inverse damper model, present when the controller outputs a force;
+        an input ``i`` (a model whose state reads the current) is fed the
+        current that flows in the damper.
     sensors : control.NonlinearIOSystem or None
         Sensor filters of the controller's filtered inputs, if any.
     failsafe : control.NonlinearIOSystem or None
         Supervisor between the current command and the driver.
     faults : list of control.NonlinearIOSystem
         Fault blocks, each at its declared site (sensor or current).
+
+    Raises
+    ------
+    TypeError
+        If a block is not a python-control block (``None`` where allowed),
+        or ``faults`` is not a sequence of fault blocks.
     """
 
     plant: control.NonlinearIOSystem
@@ -146,6 +94,23 @@ class LoopBlocks:
     sensors: control.NonlinearIOSystem | None = None
     failsafe: control.NonlinearIOSystem | None = None
     faults: list = field(default_factory=list)
+
+    def __post_init__(self):
+        for name in ("plant", "controller", "inverse", "driver", "damper", "sensors",
+                     "failsafe"):
+            value = getattr(self, name)
+            if not isinstance(value, control.InputOutputSystem) and \
+                    (name == "plant" or value is not None):
+                allowed = "" if name == "plant" else " or None"
+                raise TypeError(f"{name} must be a python-control block{allowed}, "
+                                f"got {type(value).__name__}")
+        faults = sequence(self.faults, "faults")
+        for k, fault in enumerate(faults):
+            info = block_info(fault) if isinstance(fault, control.InputOutputSystem) else None
+            if info is None or info.site not in ("sensor", "current"):
+                raise TypeError(f"faults[{k}] must be a fault block of mrcontrol.faults, "
+                                f"got {type(fault).__name__}")
+        self.faults = faults
 
     def systems(self):
         """The blocks that exist, in data-path order."""
@@ -173,6 +138,10 @@ class LoopBlocks:
         if self.inverse is not None:
             links += [["inverse.F_desired", "controller.F_desired"],
                       ["inverse.v_rel", "plant.v_rel"]]
+            if "i" in self.inverse.input_labels:
+                # The inverse's copy of the damper state reads the current
+                # flowing in the damper, as the damper's own state does.
+                links += [["inverse.i", self.current_signal()]]
             command = "inverse.i_cmd"
         else:
             command = "controller.i_cmd"
@@ -204,30 +173,6 @@ class LoopBlocks:
         """The block output carrying the current that flows in the damper."""
         faults = self._current_faults()
         return f"{faults[-1].name}.i" if faults else "driver.i"
-
-
-def _check_faults(faults, controller):
-    """Fault blocks renamed ``fault0``, ``fault1``, ... after checking their sites."""
-    if faults is None:
-        return []
-    if isinstance(faults, control.InputOutputSystem):
-        faults = [faults]
-    checked = []
-    for k, fault in enumerate(faults):
-        info = block_info(fault) if isinstance(fault, control.NonlinearIOSystem) else None
-        if info is None or info.site not in ("sensor", "current"):
-            raise TypeError(
-                f"faults[{k}] must be a fault block of mrcontrol.faults (site 'sensor' or "
-                f"'current'), got {fault!r}")
-        if info.site == "sensor":
-            signal = fault.input_labels[0]
-            if controller is None or signal not in controller.input_labels:
-                reads = [] if controller is None else controller.input_labels
-                raise ValueError(
-                    f"faults[{k}] acts on sensor signal {signal!r}, which the controller "
-                    f"does not read; it reads {reads}")
-        checked.append(renamed(fault, f"fault{k}"))
-    return checked
 
 
 def loop_blocks(controller, damper=None, params=None, *, i_max=None, inverse_model=None,
@@ -262,29 +207,12 @@ sensor_bandwidth, branch, faults, failsafe, tyre
             f"controller {controller.name!r} reads {unknown}, which no sensor provides; "
             f"available signals are {', '.join(SENSOR_SIGNALS)}")
     controller = renamed(controller, "controller")
-    choi_damper = damper is None or isinstance(damper, ChoiPolynomialDamper)
-    if kind == "force" and inverse_model is None and not choi_damper:
-        warnings.warn(
-            f"the force controller's desired force is turned into a current with the inverse "
-            f"of the Choi model, not of the damper given ({damper!r}); pass inverse_model= "
-            "to choose the inverse explicitly", UserWarning, stacklevel=3)
-    model = inverse_model if inverse_model is not None else (
-        damper if isinstance(damper, ChoiPolynomialDamper) else ChoiPolynomialDamper())
-    if branch is None:
-        branch = loop_branch(model, params)
-    if damper is None or isinstance(damper, ChoiPolynomialDamper):
-        damper = mr_damper(damper, branch=branch)
-    elif not isinstance(damper, control.NonlinearIOSystem):
-        damper = mr_damper(damper)          # another damper model, e.g. Bouc-Wen
-    if sorted(damper.input_labels) != ["i", "v_rel"] or damper.output_labels != ["F_MR"]:
-        raise ValueError(
-            "damper must have inputs 'v_rel', 'i' and output 'F_MR', got inputs "
-            f"{damper.input_labels} and outputs {damper.output_labels}")
-    damper = renamed(damper, "damper")
-    i_max = model.i_max if i_max is None else i_max
+    damper, inverse, default_i_max = _damper_and_inverse(damper, inverse_model, branch, params,
+                                                         kind)
+    i_max = default_i_max if i_max is None else i_max
     driver = current_driver(i_max=i_max, time_constant=driver_time_constant, name="driver")
-    inverse = (damper_inverse(model, i_max=i_max, branch=branch, name="inverse")
-               if kind == "force" else None)
+    if inverse is not None:
+        inverse = damper_inverse(inverse, i_max=i_max, name="inverse")
     filtered = [s for s in controller.input_labels if s in FILTERED_SIGNALS]
     sensor_block = sensors(filtered, sensor_bandwidth) if filtered else None
     if failsafe is not None:
@@ -298,17 +226,10 @@ sensor_bandwidth, branch, faults, failsafe, tyre
                       faults=_check_faults(faults, controller))
 
 
-def _zero_damper():
-    def outfcn(t, x, u, params):
-        return namespace(x, u).zeros((2, *u.shape[1:]))
-
-    return make_block(None, outfcn, inputs=[], outputs=["F_MR", "i"], name="no_damper",
-                      feedthrough={}, key=("no_damper",))
-
-
 def closed_loop(controller, damper=None, params=None, *, i_max=None, inverse_model=None,
                 driver_time_constant=None, sensor_bandwidth=DEFAULT_SENSOR_BANDWIDTH,
-                branch=None, faults=None, failsafe=None, tyre="linear", name="closed_loop"):
+                branch=None, faults=None, failsafe=None, tyre="linear", sample_time=None,
+                name="closed_loop"):
     """Wire plant, sensors, controller, inverse model, current driver and damper.
 
     The data path, each link one explicit ``interconnect`` connection (see
@@ -329,12 +250,16 @@ def closed_loop(controller, damper=None, params=None, *, i_max=None, inverse_mod
         without MR damper (the paper's "uncontrolled" car: only ``c_s``).
         The block is renamed ``controller``, so its parameters are
         ``controller_*`` in the loop whatever its own name.
-    damper : control.NonlinearIOSystem or damper model, optional
-        Damper block with inputs ``v_rel``, ``i`` and output ``F_MR``, or a
-        model for :func:`mrcontrol.mr_damper` (``ChoiPolynomialDamper(...)``
-        or ``SpencerBoucWen()``); the Choi polynomial model with corrected
-        coefficients by default. A Choi model gets the branch mechanism
-        ``branch``.
+    damper : DamperModel or control.NonlinearIOSystem, optional
+        A damper model (:class:`mrcontrol.DamperModel`:
+        ``ChoiPolynomialDamper(...)``, ``SpencerBoucWen()`` or a user's),
+        built into a block by :func:`mrcontrol.mr_damper`, or a damper block
+        with inputs ``v_rel``, ``i`` and output ``F_MR``; the Choi
+        polynomial model with corrected coefficients by default. A Choi
+        model gets the branch mechanism ``branch``. A force controller is
+        paired with the inverse of the damper's own model (a block of
+        :func:`mrcontrol.mr_damper` carries its model), never silently with
+        another one's.
     params : QuarterCarParams, optional
         Plant parameters; the paper's by default. (Per-simulation overrides
         are python-control parameters, e.g. ``{"plant_m_s": 400.0}``, given
@@ -342,10 +267,12 @@ def closed_loop(controller, damper=None, params=None, *, i_max=None, inverse_mod
     i_max : float, optional
         Largest coil current (A); the inverse model's ``i_max`` (2 A) by
         default.
-    inverse_model : ChoiPolynomialDamper, optional
-        Model the inverse block uses to turn desired forces into currents;
-        by default the damper's own model if it is a Choi model, else Choi
-        with corrected coefficients.
+    inverse_model : DamperModel, optional
+        Model the inverse block uses to turn desired forces into currents
+        (:func:`mrcontrol.damper_inverse`), for a deliberate mismatch or a
+        damper block without a model; by default the damper's own model.
+        The inverse block runs its own copy of the model's state, fed the
+        piston velocity and the current that flows in the damper.
     driver_time_constant : float, optional
         First-order lag of the current driver (s); ``None`` (default, as in
         the paper) is a static saturation.
@@ -354,7 +281,10 @@ def closed_loop(controller, damper=None, params=None, *, i_max=None, inverse_mod
         force, default 100 Hz.
     branch : AccelerationBranch, optional
         Branch mechanism shared by the Choi damper and inverse blocks;
-        default :func:`mrcontrol.loop_branch` (no relay chatter at rest).
+        default :func:`mrcontrol.loop_branch` (no relay chatter at rest). A
+        damper block, or a model that has a mechanism of its own
+        (:class:`mrcontrol.BranchedDamper`), keeps its own unless this is
+        given.
     faults : sequence of fault blocks, optional
         Blocks of :mod:`mrcontrol.faults`, each slotted in at its site: a
         sensor fault between the measurement of its signal and the
@@ -365,6 +295,14 @@ def closed_loop(controller, damper=None, params=None, *, i_max=None, inverse_mod
         and the driver; its flag is the output ``failsafe_active``.
     tyre : {"linear", "unilateral"}, optional
         Tyre contact model of the plant (see :func:`mrcontrol.quarter_car`).
+    sample_time : float, optional
+        Sample time in s, in (0, 1], of the ECU: the controller, the inverse
+        model and the fail-safe then hold their outputs between samples
+        (zero-order hold, :func:`mrcontrol.sampled`), as a control unit
+        running at ``1 / sample_time`` Hz does; the driver, damper, faults
+        and plant stay continuous. Such a loop runs on the numpy and JAX
+        engines (python-control has no hold). ``None`` (default): a
+        continuous controller. No effect on the passive car.
     name : str, optional
         System name.
 
@@ -382,9 +320,14 @@ def closed_loop(controller, damper=None, params=None, *, i_max=None, inverse_mod
     ValueError
         If the controller reads a signal no sensor provides (the message
         lists the available ones), has an output other than ``F_desired``
-        or ``i_cmd``, or a sensor fault acts on a signal it does not read.
+        or ``i_cmd``, or a sensor fault acts on a signal it does not read;
+        if a force controller meets a damper model without an inverse, or a
+        damper block without a model and no ``inverse_model``; if ``branch``
+        is given but no two-branch model uses it; if ``sample_time`` is not
+        in (0, 1] s.
     TypeError
-        If ``controller`` is not a python-control block, or a fault or
+        If ``controller`` is not a python-control block, ``damper`` or
+        ``inverse_model`` is not a damper model (or block), or a fault or
         fail-safe is not a block of mrcontrol's.
 
     Examples
@@ -395,10 +338,17 @@ def closed_loop(controller, damper=None, params=None, *, i_max=None, inverse_mod
     ['x_r']
     >>> resp = mrcontrol.simulate(loop, mrcontrol.paper_step(), 1.0)
     """
+    if sample_time is not None:
+        sample_time = at_most(positive(sample_time, "sample_time"), MAX_SAMPLE_TIME,
+                              "sample_time")
     blocks = loop_blocks(controller, damper, params, i_max=i_max, inverse_model=inverse_model,
                          driver_time_constant=driver_time_constant,
                          sensor_bandwidth=sensor_bandwidth, branch=branch, faults=faults,
                          failsafe=failsafe, tyre=tyre)
+    if sample_time is not None and blocks.controller is not None:
+        blocks = dataclasses.replace(blocks, **{
+            part: sampled(block, sample_time) for part in ("controller", "inverse", "failsafe")
+            if (block := getattr(blocks, part)) is not None})
     outputs = [f"plant.{s}" for s in OUTPUT_NAMES]
     labels = list(OUTPUT_NAMES) + ["F_MR", "i"]
     if blocks.controller is None:
@@ -429,12 +379,13 @@ def mr_quarter_car(damper=None, driver=None, params=None, name="mr_car", *, tyre
 
     Parameters
     ----------
-    damper : control.NonlinearIOSystem, optional
-        A damper block with inputs ``v_rel``, ``i`` and output ``F_MR``;
-        default :func:`mrcontrol.mr_damper` (Choi, corrected coefficients)
-        with the loop-safe branch blend of :func:`mrcontrol.loop_branch`,
-        which keeps the car at rest from chattering. Pass
-        ``mr_damper(SpencerBoucWen())`` for the Bouc-Wen model.
+    damper : control.NonlinearIOSystem or DamperModel, optional
+        A damper block with inputs ``v_rel``, ``i`` and output ``F_MR``, or
+        a damper model for :func:`mrcontrol.mr_damper` (a Choi model gets
+        the loop-safe branch blend); default :func:`mrcontrol.mr_damper`
+        (Choi, corrected coefficients) with the loop-safe branch blend of
+        :func:`mrcontrol.loop_branch`, which keeps the car at rest from
+        chattering. Pass ``SpencerBoucWen()`` for the Bouc-Wen model.
     driver : control.NonlinearIOSystem, optional
         A block with input ``i_cmd`` and output ``i``; default
         :func:`mrcontrol.current_driver` (saturation to [0, 2] A, no lag).
@@ -451,6 +402,14 @@ def mr_quarter_car(damper=None, driver=None, params=None, name="mr_car", *, tyre
         Inputs ``x_r`` (m) and ``i_cmd`` (A); outputs all plant outputs plus
         ``F_MR`` (N) and ``i`` (A).
 
+    Raises
+    ------
+    TypeError
+        If ``damper`` is neither a block nor a damper model, or ``driver``
+        is not a block.
+    ValueError
+        If a block lacks one of its signals (the message names it).
+
     Examples
     --------
     >>> import mrcontrol
@@ -461,17 +420,22 @@ def mr_quarter_car(damper=None, driver=None, params=None, name="mr_car", *, tyre
     ``simulate(mr_quarter_car(), step(0.1, 0.5), 4.0, inputs={"i_cmd": 1.0})``
     runs the passive car with the damper held at 1 A.
     """
-    plant = quarter_car(params, tyre=tyre)
-    damper = mr_damper(branch=loop_branch(params=params)) if damper is None else damper
+    damper = ChoiPolynomialDamper() if damper is None else damper
+    if not isinstance(damper, control.InputOutputSystem):
+        model = as_damper_model(damper, "damper")
+        two_branch = _two_branch(model) and getattr(model, "branch", None) is None
+        damper = mr_damper(model, branch=loop_branch(model, params) if two_branch else None)
     driver = current_driver() if driver is None else driver
-    for block, ins, outs in ((damper, ("v_rel", "i"), ("F_MR",)),
-                             (driver, ("i_cmd",), ("i",))):
-        if not isinstance(block, control.NonlinearIOSystem):
-            raise TypeError(f"expected a python-control I/O system, got {type(block).__name__}")
+    for argument, block, ins, outs in (("damper", damper, ("v_rel", "i"), ("F_MR",)),
+                                       ("driver", driver, ("i_cmd",), ("i",))):
+        if not isinstance(block, control.InputOutputSystem):
+            raise TypeError(f"{argument} must be a python-control I/O system, got "
+                            f"{type(block).__name__}")
         missing = [s for s in ins if s not in block.input_labels]
         missing += [s for s in outs if s not in block.output_labels]
         if missing:
-            raise ValueError(f"block {block.name!r} lacks the signals {missing}")
+            raise ValueError(f"{argument}: block {block.name!r} lacks the signals {missing}")
+    plant = quarter_car(params, tyre=tyre)
     outputs = list(plant.output_labels) + ["F_MR", "i"]
     return control.interconnect([plant, driver, damper], inputs=["x_r", "i_cmd"],
                                 outputs=outputs, name=name)

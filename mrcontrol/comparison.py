@@ -13,10 +13,10 @@ import itertools
 import math
 import warnings
 
-import matplotlib.pyplot as plt
+import control
 import numpy as np
 
-from ._checks import integer, positive
+from ._checks import integer, mapping, positive, real, sequence
 from .batch import simulate_batch
 from .closedloop import closed_loop
 from .controllers import CONTROLLERS, make_controller
@@ -28,7 +28,7 @@ from .metrics import (
     response_metrics,
 )
 from .params import QuarterCarParams
-from .plotting import plot_responses
+from .plotting import plot_comparison, plot_improvements
 from .registry import evaluate_metric, get_metric
 from .roadholding import tyre_load_ratio, tyre_off_ground_time
 from .roads import check_road
@@ -86,13 +86,38 @@ class Comparison:
         Time (s) each controller's tyre spent off the ground
         (:func:`mrcontrol.tyre_off_ground_time`); empty if the systems have
         no ``tyre_force`` output.
+
+    Raises
+    ------
+    TypeError
+        If ``table`` is not a :class:`PerformanceTable`, ``responses`` not a
+        dict of :class:`control.TimeResponseData` by name, ``road`` not a
+        road (a callable of time) or ``off_ground`` not a dict by name.
+    ValueError
+        If a time off the ground is negative or not finite.
+
+    Notes
+    -----
+    Its figures are :func:`plot_comparison` and :func:`plot_improvements`
+    (defined in :mod:`mrcontrol.plotting`, exported here).
     """
 
     def __init__(self, table, responses, road, off_ground=None):
+        if not isinstance(table, PerformanceTable):
+            raise TypeError(f"table must be a PerformanceTable, got {type(table).__name__}")
+        responses = mapping(responses, "responses")
+        if not all(isinstance(k, str) and isinstance(r, control.TimeResponseData)
+                   for k, r in responses.items()):
+            raise TypeError("responses must be a dict {name: control.TimeResponseData}, got "
+                            f"{ {k: type(r).__name__ for k, r in responses.items()} }")
+        off_ground = mapping({} if off_ground is None else off_ground, "off_ground")
+        if not all(isinstance(k, str) for k in off_ground):
+            raise TypeError(f"off_ground must be keyed by controller name, got {off_ground!r}")
         self.table = table
         self.responses = responses
-        self.road = road
-        self.off_ground = dict(off_ground or {})
+        self.road = check_road(road)
+        self.off_ground = {k: real(t, f"off_ground[{k!r}]", low=0.0)
+                           for k, t in off_ground.items()}
 
     def improvement(self, name):
         """Changes (%) of controller ``name`` against the baseline, by metric."""
@@ -121,13 +146,24 @@ def _systems(controllers, damper, car, loop_options):
     if isinstance(controllers, dict):
         items = list(controllers.items())
     else:
-        items = [(name, name) for name in controllers]
+        names = [controllers] if isinstance(controllers, str) else \
+            sequence(controllers, "controllers")
+        if not all(isinstance(name, str) for name in names):
+            raise TypeError("controllers must be names, or a dict {name: controller} for "
+                            f"blocks and systems, got {names!r}")
+        items = [(name, name) for name in names]
     if not items:
         raise ValueError("controllers must name at least one controller")
     systems = {}
     for name, controller in items:
         if isinstance(controller, str):
+            if controller not in CONTROLLERS:
+                raise ValueError(f"controllers: unknown controller {controller!r}; available "
+                                 f"controllers are {', '.join(CONTROLLERS)}")
             controller = make_controller(controller)
+        elif controller is not None and not isinstance(controller, control.InputOutputSystem):
+            raise TypeError(f"controllers[{name!r}] must be a name, None or a python-control "
+                            f"block, got {type(controller).__name__}")
         if controller is None or "x_r" not in getattr(controller, "input_labels", []):
             controller = closed_loop(controller, damper=damper, params=car, **loop_options)
         systems[str(name)] = controller
@@ -300,69 +336,6 @@ def compare(controllers, road, duration, *, baseline="passive", metrics=None, da
     table = _Table(values, baseline=baseline, labels={key: label for key, label, _ in specs},
                    title=f"Comparison on {road!r}, {duration:g} s")
     return Comparison(table, responses, road, off_ground)
-
-
-def plot_comparison(result, signals=("x_r", "a_p", "x_p"), **kwargs):
-    """Overlay the time histories of a comparison.
-
-    Parameters
-    ----------
-    result : Comparison
-        Result of :func:`compare`.
-    signals : sequence of str, optional
-        Signals to draw, one per row.
-    **kwargs
-        Passed to :func:`mrcontrol.plot_responses`.
-
-    Returns
-    -------
-    control.ControlPlot
-    """
-    if not isinstance(result, Comparison):
-        raise TypeError(f"result must be a Comparison, got {type(result).__name__}")
-    kwargs.setdefault("title", str(result.table.title))
-    return plot_responses(result.responses, signals, **kwargs)
-
-
-def plot_improvements(result, metrics=None, ax=None):
-    """Bar chart of every controller's change (%) against the baseline.
-
-    Parameters
-    ----------
-    result : Comparison
-        Result of :func:`compare` with a baseline.
-    metrics : sequence of str, optional
-        Metric keys; all of the table's by default.
-    ax : matplotlib.axes.Axes, optional
-        Axes to draw in.
-
-    Returns
-    -------
-    matplotlib.axes.Axes
-    """
-    if not isinstance(result, Comparison):
-        raise TypeError(f"result must be a Comparison, got {type(result).__name__}")
-    table = result.table
-    if table.baseline is None:
-        raise ValueError("the comparison has no baseline")
-    metrics = list(metrics or table.metrics)
-    others = [c for c in table.columns if c != table.baseline]
-    if ax is None:
-        _, ax = plt.subplots(figsize=(max(6.0, 0.9 * len(metrics) * len(others) ** 0.5), 4.0))
-    width = 0.8 / max(len(others), 1)
-    x = np.arange(len(metrics))
-    for k, name in enumerate(others):
-        change = table.improvement(name)
-        ax.bar(x + (k - (len(others) - 1) / 2) * width, [change[m] for m in metrics],
-               width, label=name)
-    ax.axhline(0.0, color="black", linewidth=0.8)
-    ax.set_xticks(x, [table.labels[m] for m in metrics], rotation=30, ha="right",
-                  fontsize="small")
-    ax.set_ylabel(f"change vs {table.baseline} (%)  (negative is better)")
-    ax.legend(fontsize="small", ncol=2)
-    ax.grid(True, axis="y", alpha=0.3)
-    ax.figure.tight_layout()
-    return ax
 
 
 def compare_on_roads(controllers, road_classes=("A", "B", "C", "D", "E"), speeds=(10, 20, 30),

@@ -22,13 +22,15 @@ import control
 import numpy as np
 import scipy.signal
 
-from ._checks import integer, positive, real, real_array
+from ._checks import integer, positive, real, real_array, sequence
 from .analysis import transmissibility
 from .batch import simulate_batch
 from .comparison import _systems
+from .controllers import CONTROLLERS
 from .engine.prepare import default_step
+from .plotting import _LINESTYLES, _gain_unit, _plot_gains, _styles, controller_color
 from .roads import check_road, sine_road
-from .signals import check_signal_names
+from .signals import OUTPUT_NAMES, check_signal_names
 
 __all__ = ["stepped_sine_transmissibility", "random_road_transmissibility",
            "plot_loop_transmissibility"]
@@ -40,6 +42,8 @@ _SAMPLES_PER_PERIOD = 40
 _SETTLE_TOLERANCE = 0.01
 #: Measured gains with at most this many frequencies are drawn with markers.
 _MARKED_POINTS = 60
+#: Markers of the outputs that share an axes.
+_MARKERS = ("o", "s", "^", "D")
 
 
 def _outputs(system, outputs):
@@ -289,25 +293,76 @@ def random_road_transmissibility(system, roads, duration, outputs=("x_p",), *, n
     return frd
 
 
-def plot_loop_transmissibility(systems, frequencies=None, amplitude=0.01, output="x_p", *,
+def _measured_items(systems):
+    """``[(label, value)]`` of :func:`plot_loop_transmissibility`'s ``systems``, checked."""
+    if isinstance(systems, (str, control.FrequencyResponseData)):
+        systems = [systems]
+    if isinstance(systems, dict):
+        items = [(str(k), v) for k, v in systems.items()]
+        for label, value in items:
+            if value is not None and not isinstance(
+                    value, (str, control.InputOutputSystem, control.FrequencyResponseData)):
+                raise TypeError(f"systems[{label!r}] must be a controller name, None, a "
+                                "python-control block or system, or a FrequencyResponseData, "
+                                f"got {type(value).__name__}")
+    else:
+        items = []
+        for value in sequence(systems, "systems"):
+            if isinstance(value, control.FrequencyResponseData):
+                items.append((value.name, value))
+            elif isinstance(value, str):
+                items.append((value, value))
+            else:
+                raise TypeError("systems must be controller names or FrequencyResponseData "
+                                "(a dict {label: value} for blocks and systems), got "
+                                f"{type(value).__name__}")
+    if not items:
+        raise ValueError("systems must hold at least one controller or frequency response")
+    for _, value in items:
+        if isinstance(value, str) and value not in CONTROLLERS:
+            raise ValueError(f"systems: unknown controller {value!r}; available controllers "
+                             f"are {', '.join(CONTROLLERS)}")
+    return items
+
+
+def plot_loop_transmissibility(systems, frequencies=None, amplitude=0.01, output=None, *,
                                roads=None, duration=20.0, damper=None, car=None, params=None,
-                               engine=None, ax=None, title=None, **kwargs):
+                               engine=None, phase=False, Hz=True, dB=False, ax=None, title=None,
+                               figsize=None):
     """Measured gains of several loops over the passive car's linear transmissibility.
+
+    As :func:`mrcontrol.plot_transmissibility`, every unit of gain has its
+    own axes: displacement ratios (dimensionless) apart from accelerations
+    per road displacement (1/s^2). Every loop is drawn in the colour of its
+    controller (:func:`mrcontrol.controller_color`; labels such as
+    ``"fuzzy 5 mm"`` take the colour of ``fuzzy`` and another line style),
+    the linear passive car as a broad pale line of the passive colour.
+
+    A nonlinear loop has no transfer function: a stepped sine gives the
+    gain and phase of the *fundamental harmonic* of its steady response at
+    one amplitude (what it leaves, harmonics and transients, is in
+    ``distortion``), and a random-road H1 estimate the best linear fit at
+    the roads' level. ``phase=True`` draws these phases; they describe the
+    fundamental only, not the whole (distorted) response.
 
     Parameters
     ----------
     systems : sequence of str, or dict
         Controllers as for :func:`mrcontrol.compare`: names of
-        :data:`mrcontrol.CONTROLLERS`, or ``{label: value}`` where a value is
-        a controller block, ``None`` (the passive car), a name, a wired
-        system with input ``x_r``, or a :class:`control.FrequencyResponseData`
-        already measured (drawn as it is).
+        :data:`mrcontrol.CONTROLLERS` (or already measured
+        :class:`control.FrequencyResponseData`, labelled by their name), or
+        ``{label: value}`` where a value is a controller block, ``None``
+        (the passive car), a name, a wired system with input ``x_r``, or a
+        :class:`control.FrequencyResponseData` already measured (drawn as
+        it is: the outputs of ``output`` it has).
     frequencies : array_like, optional
         Stepped-sine frequencies (Hz); 12 from 0.5 to 20 Hz by default.
     amplitude : float, optional
         Stepped-sine road amplitude (m); default 0.01.
-    output : str, optional
-        Output drawn; a plant output for the linear curve, default ``"x_p"``.
+    output : str or sequence of str, optional
+        Outputs drawn, plant outputs for the linear curve; by default the
+        seat displacement and acceleration ``("x_p", "a_p")``, those of them
+        the measured responses have if every one was measured already.
     roads : Road or sequence of Road, optional
         If given, the gains are random-road H1 estimates over these roads
         (:func:`random_road_transmissibility`, ``duration`` seconds), not
@@ -321,56 +376,80 @@ def plot_loop_transmissibility(systems, frequencies=None, amplitude=0.01, output
         python-control parameters for every simulation.
     engine : {None, "numpy", "jax"}, optional
         Simulation engine.
-    ax : matplotlib.axes.Axes, optional
-        Axes to draw in.
+    phase, Hz, dB : bool, optional
+        Phase axes under the magnitudes (default False), frequency in Hz
+        (default True), magnitudes in dB (default False: log scale).
+    ax : array of matplotlib.axes.Axes, optional
+        Axes to draw in, of the figure's shape ``(1 + phase, n_units)``.
     title : str, optional
         Figure title.
-    **kwargs
-        Passed to :func:`control.bode_plot`.
+    figsize : (float, float), optional
+        Size of a new figure (inches).
 
     Returns
     -------
     control.ControlPlot
-        As :func:`mrcontrol.plot_transmissibility`; the linear curve is the
-        first line, the measured gains follow (stepped sines with markers).
+        As :func:`mrcontrol.plot_transmissibility`: ``axes`` and ``lines``
+        of shape ``(1 + phase, n_units)``; in each axes the linear curve is
+        the first line, the measured gains follow (stepped sines with
+        markers). (Earlier versions drew one output in one axes.)
 
     Raises
     ------
     ValueError
-        If a controller name or the output is unknown, or as the estimators.
+        If a controller name or an output is unknown, a measured response
+        has none of the outputs, or as the estimators.
     TypeError
-        As the estimators.
+        If ``systems`` is not a sequence of names or a dict, or as the
+        estimators.
     """
-    if isinstance(systems, (str, control.FrequencyResponseData)):
-        systems = [systems]
-    items = list(systems.items()) if isinstance(systems, dict) else [(s, s) for s in systems]
-    pending = {str(k): v for k, v in items if not isinstance(v, control.FrequencyResponseData)}
+    items = _measured_items(systems)
+    outputs = check_signal_names(("x_p", "a_p") if output is None else output,
+                                 list(OUTPUT_NAMES), "output")
+    if output is None and all(isinstance(v, control.FrequencyResponseData) for _, v in items):
+        outputs = [o for o in outputs if any(o in v.output_labels for _, v in items)] or outputs
+    pending = {k: v for k, v in items if not isinstance(v, control.FrequencyResponseData)}
     built = _systems(pending, damper, car, {}) if pending else {}
     f = _frequencies(np.geomspace(0.5, 20.0, 12) if frequencies is None else frequencies)
     measured = {}
     for key, value in items:
-        key = str(key)
         if isinstance(value, control.FrequencyResponseData):
+            if not set(outputs) & set(value.output_labels):
+                raise ValueError(f"systems[{key!r}]: the response has none of the outputs "
+                                 f"{', '.join(outputs)} (it has "
+                                 f"{', '.join(value.output_labels)})")
             measured[key] = value
         elif roads is not None:
             measured[key] = random_road_transmissibility(
-                built[key], roads, duration, [output], engine=engine, params=params)
+                built[key], roads, duration, outputs, engine=engine, params=params)
         else:
             measured[key] = stepped_sine_transmissibility(
-                built[key], f, amplitude, [output], engine=engine, params=params)
+                built[key], f, amplitude, outputs, engine=engine, params=params)
     low = min([f[0], *(d.omega[0] / (2 * np.pi) for d in measured.values())])
     high = max([f[-1], *(d.omega[-1] / (2 * np.pi) for d in measured.values())])
-    linear = transmissibility(car, [output], 2 * np.pi * np.geomspace(low, high, 400))
-    kwargs.setdefault("Hz", True)
-    kwargs.setdefault("dB", True)
-    kwargs.setdefault("plot_phase", False)
-    data = [linear, *(d[[output], ["x_r"]] if d.noutputs > 1 else d
-                      for d in measured.values())]
-    cplt = control.bode_plot(
-        data, ax=ax, label=["passive car (linear)", *measured],
-        title=title or f"Gain from x_r to {output}", **kwargs)
-    for line in cplt.lines[0, 0][1:]:
-        if len(line.get_xdata()) <= _MARKED_POINTS:      # a stepped sine, not a spectrum
-            line.set_marker("o")
-            line.set_markersize(4)
-    return cplt
+    linear = transmissibility(car, outputs, 2 * np.pi * np.geomspace(low, high, 400))
+    units = [_gain_unit(o)[0] for o in outputs]
+    rank = {o: units[:k].count(u) for k, (o, u) in enumerate(zip(outputs, units))}
+
+    several = len(set(units)) < len(units)     # an axes with several outputs
+
+    def name(label, o):
+        return f"{label}: {o}/x_r" if several else label
+
+    curves = [(name("passive car (linear)", o), linear, o,
+               {"color": controller_color("passive"), "linewidth": 3.0, "alpha": 0.3,
+                "linestyle": _LINESTYLES[rank[o] % len(_LINESTYLES)]}) for o in outputs]
+    styles = _styles(list(measured))
+    for key, frd in measured.items():
+        style = styles[key]
+        start = _LINESTYLES.index(style["linestyle"])
+        marked = frd.omega.size <= _MARKED_POINTS           # a stepped sine, not a spectrum
+        for o in outputs:        # outputs in one axes: other markers, or line styles
+            if o in frd.output_labels:
+                props = {"color": style["color"], "linestyle": style["linestyle"],
+                         "marker": _MARKERS[rank[o] % len(_MARKERS)], "markersize": 4} \
+                    if marked else {"color": style["color"], "linestyle": _LINESTYLES[
+                        (start + rank[o]) % len(_LINESTYLES)]}
+                curves.append((name(key, o), frd, o, props))
+    return _plot_gains(curves, phase=phase, Hz=Hz, dB=dB, ax=ax, figsize=figsize,
+                       title=title or "Gains from the road x_r")

@@ -22,12 +22,14 @@ scenarios.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 
 import control
 import numpy as np
+from array_api_compat import is_array_api_obj
 
 from ._blocks import ParameterKeys, make_block, namespace
-from ._checks import choice
+from ._checks import block_name, choice, real_array
 from .params import GRAVITY, PARAM_RANGES, QuarterCarParams
 from .signals import INPUT_NAMES, OUTPUT_NAMES, STATE_NAMES
 
@@ -49,11 +51,64 @@ _FEEDTHROUGH = {"a_p": (), "a_s": ("x_r", "F_MR"), "a_us": ("x_r", "F_MR"),
                 "a_rel": ("x_r", "F_MR"), "tyre_force": ("x_r",)}
 
 
-def _values(params):
-    """Field values from a QuarterCarParams or a mapping of fields (floats or arrays)."""
+def _foreign(value):
+    """True for an array of another namespace than numpy (a JAX array or tracer)."""
+    return is_array_api_obj(value) and not isinstance(value, (np.ndarray, np.generic))
+
+
+def _state_like(value, name, rows, what):
+    """``value`` checked to have shape ``(rows,)`` or ``(rows, N)`` (finite if numpy)."""
+    if not _foreign(value):
+        value = real_array(value, name)
+    shape = tuple(value.shape)
+    if len(shape) not in (1, 2) or shape[0] != rows:
+        raise ValueError(f"{name} must have shape ({rows},) or ({rows}, N) ({what}), "
+                         f"got shape {shape}")
+    return value
+
+
+def _checked(x, u, params, tyre):
+    """The arguments of :func:`plant_dynamics` and :func:`plant_outputs`, checked.
+
+    Returns ``(x, u, values, unilateral, numpy)``; ``numpy`` is false for JAX
+    arrays or tracers, whose values cannot be checked (their shapes are).
+    """
+    unilateral = choice(tyre, "tyre", TYRE_MODELS) == "unilateral"
+    x = _state_like(x, "x", len(STATE_NAMES), ", ".join(STATE_NAMES))
+    u = _state_like(u, "u", len(INPUT_NAMES), ", ".join(INPUT_NAMES))
     if isinstance(params, QuarterCarParams):
-        return params.as_dict()
-    return params
+        values = params.as_dict()
+    else:
+        if not isinstance(params, Mapping):
+            raise TypeError("params must be a QuarterCarParams or a mapping of its fields "
+                            f"({', '.join(_FIELDS)}), got {type(params).__name__}")
+        unknown = sorted(map(repr, set(params) - set(_FIELDS)))
+        missing = [f for f in _FIELDS if f not in params]
+        if unknown or missing:
+            raise ValueError(f"params must map every QuarterCarParams field "
+                             f"({', '.join(_FIELDS)}) to a number or an array; unknown "
+                             f"{', '.join(unknown) or 'none'}, missing "
+                             f"{', '.join(missing) or 'none'}")
+        values = {f: params[f] if _foreign(params[f]) else
+                  real_array(params[f], f"params[{f!r}]", **PARAM_RANGES[f]) for f in _FIELDS}
+    numpy = not any(map(_foreign, (x, u, *values.values())))
+    try:
+        np.broadcast_shapes(x.shape[1:], u.shape[1:], *(np.shape(v) for v in values.values()))
+    except ValueError:
+        raise ValueError(
+            f"x, u and params must have batch shapes that broadcast, got x {tuple(x.shape)}, u "
+            f"{tuple(u.shape)} and params {sorted({tuple(np.shape(v)) for v in values.values()})}"
+        ) from None
+    return x, u, values, unilateral, numpy
+
+
+def _finite(out, function):
+    """``out`` if every value is finite; else the arguments overflowed (numpy only)."""
+    if not np.all(np.isfinite(out)):
+        raise ValueError(f"{function}: x, u and params give non-finite values (an overflow); "
+                         "they must be of the magnitude of a car's states, road and "
+                         "parameters")
+    return out
 
 
 def _tyre_force(x_us, x_r, p, unilateral):
@@ -97,8 +152,8 @@ def plant_dynamics(x, u, params, *, tyre="linear"):
         Inputs ``x_r`` (m) and ``F_MR`` (N). A 1-D input broadcasts over a
         batch of states.
     params : QuarterCarParams or mapping
-        Plant parameters, or a mapping of its field names to numbers or
-        arrays of shape ``(N,)`` (one value per batch column).
+        Plant parameters, or a mapping of every one of its field names to a
+        number or an array of shape ``(N,)`` (one value per batch column).
     tyre : {"linear", "unilateral"}, optional
         Tyre contact model (see :func:`quarter_car`).
 
@@ -106,9 +161,28 @@ def plant_dynamics(x, u, params, *, tyre="linear"):
     -------
     array, shape (6,) or (6, N)
         ``[v_p, v_s, v_us, a_p, a_s, a_us]``.
+
+    Raises
+    ------
+    ValueError
+        If ``x`` or ``u`` has another shape or a non-finite value, the batch
+        shapes do not broadcast, ``params`` lacks a field or has an unknown
+        one or a value out of its range, ``tyre`` is unknown, or the result
+        overflows. JAX arrays are checked for their shapes only.
+    TypeError
+        If ``x``, ``u`` or a parameter is not real, or ``params`` is neither
+        a QuarterCarParams nor a mapping.
     """
-    p = _values(params)
-    a_p, a_s, a_us, _ = _accelerations(x, u, p, tyre == "unilateral")
+    x, u, p, unilateral, numpy = _checked(x, u, params, tyre)
+    if not numpy:
+        return _dynamics(x, u, p, unilateral)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        return _finite(_dynamics(x, u, p, unilateral), "plant_dynamics")
+
+
+def _dynamics(x, u, p, unilateral):
+    """:func:`plant_dynamics` without checks (the block's update function)."""
+    a_p, a_s, a_us, _ = _accelerations(x, u, p, unilateral)
     return _stack((x[3], x[4], x[5], a_p, a_s, a_us))
 
 
@@ -134,10 +208,23 @@ def plant_outputs(x, u, params, *, tyre="linear"):
         seat travel ``x_p - x_s`` and dynamic tyre force
         ``k_t (x_r - x_us)`` (never below minus the static load with a
         unilateral tyre).
+
+    Raises
+    ------
+    ValueError, TypeError
+        As :func:`plant_dynamics`.
     """
-    p = _values(params)
+    x, u, p, unilateral, numpy = _checked(x, u, params, tyre)
+    if not numpy:
+        return _outputs(x, u, p, unilateral)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        return _finite(_outputs(x, u, p, unilateral), "plant_outputs")
+
+
+def _outputs(x, u, p, unilateral):
+    """:func:`plant_outputs` without checks (the block's output function)."""
     x_p, x_s, x_us, v_p, v_s, v_us = (x[k] for k in range(6))
-    a_p, a_s, a_us, tyre_force = _accelerations(x, u, p, tyre == "unilateral")
+    a_p, a_s, a_us, tyre_force = _accelerations(x, u, p, unilateral)
     return _stack((
         x_p, x_s, x_us, v_p, v_s, v_us, a_p, a_s, a_us,
         v_s - v_us, a_s - a_us, x_s - x_us, x_p - x_s, tyre_force,
@@ -194,13 +281,13 @@ def quarter_car(params=None, name="plant", *, tyre="linear"):
         raise TypeError(f"name must be a non-empty string, got {name!r}")
     choice(tyre, "tyre", TYRE_MODELS)
     keys = ParameterKeys(name, p.as_dict())
-    bound = keys.values
+    bound, unilateral = keys.values, tyre == "unilateral"
 
     def updfcn(t, x, u, params):
-        return plant_dynamics(x, u, bound(params), tyre=tyre)
+        return _dynamics(x, u, bound(params), unilateral)
 
     def outfcn(t, x, u, params):
-        return plant_outputs(x, u, bound(params), tyre=tyre)
+        return _outputs(x, u, bound(params), unilateral)
 
     return make_block(
         updfcn, outfcn, inputs=INPUT_NAMES, states=STATE_NAMES, outputs=OUTPUT_NAMES,
@@ -228,6 +315,12 @@ def passive_statespace(params=None, name="plant"):
     control.StateSpace
         Same state, input and output names as :func:`quarter_car`.
 
+    Raises
+    ------
+    ValueError, TypeError
+        If a parameter is invalid or ``name`` is not a non-empty string
+        without dots.
+
     Examples
     --------
     >>> import mrcontrol
@@ -236,6 +329,7 @@ def passive_statespace(params=None, name="plant"):
     (6, 2, 14)
     """
     p = QuarterCarParams.coerce(params)
+    name = block_name(name)
     mass = np.diag([p.m_p, p.m_s, p.m_us])
     stiffness = np.array([
         [p.k_p, -p.k_p, 0.0],

@@ -22,7 +22,7 @@ import uuid
 
 import numpy as np
 
-from ._checks import integer, positive
+from ._checks import file_path, integer, positive
 from ._progress import progress_bar
 from .study_plan import factor_columns, run_chunk, study_chunks, study_plan
 from .study_spec import DEFAULT_STUDY_METRICS, StudySpec
@@ -105,6 +105,8 @@ def study(controllers, roads=None, speeds=(20.0,), params=None, seeds=(0,), dura
     ValueError
         For an invalid study (see :class:`mrcontrol.StudySpec`), or an
         output that holds another study.
+    TypeError
+        For an argument of the wrong type (the message names it).
     ConnectionError
         If no scheduler answers at ``client`` within ``connect_timeout``.
     RuntimeError
@@ -126,8 +128,8 @@ def study(controllers, roads=None, speeds=(20.0,), params=None, seeds=(0,), dura
     else:
         if roads is None:
             raise TypeError("study() needs roads (e.g. {'kind': 'paper_step'})")
-        spec = StudySpec(controllers, roads, speeds, params or {}, seeds, duration, dt, step,
-                         metrics, damper, engine)
+        spec = StudySpec(controllers, roads, speeds, {} if params is None else params, seeds,
+                         duration, dt, step, metrics, damper, engine)
     return run_study(spec, client=client, chunk_size=chunk_size, output=output,
                      overwrite=overwrite, progress=progress, retries=retries,
                      connect_timeout=connect_timeout)
@@ -157,8 +159,8 @@ def run_study(spec, *, client=None, chunk_size=DEFAULT_CHUNK_SIZE, output=None,
     ValueError, ConnectionError, RuntimeError
         As :func:`study`.
     TypeError
-        If ``spec`` is not a StudySpec or ``client`` is neither a client nor
-        an address.
+        If ``spec`` is not a StudySpec, ``output`` is not a path or
+        ``client`` is neither a client nor an address.
     """
     import pandas as pd
 
@@ -167,8 +169,8 @@ def run_study(spec, *, client=None, chunk_size=DEFAULT_CHUNK_SIZE, output=None,
     chunk_size = integer(chunk_size, "chunk_size", low=1, high=65536)
     retries = integer(retries, "retries", low=0)
     chunks = study_chunks(spec, chunk_size)
-    store = None if output is None else StudyOutput(output, spec, chunk_size, len(chunks),
-                                                    overwrite)
+    store = None if output is None else StudyOutput(file_path(output, "output"), spec,
+                                                    chunk_size, len(chunks), overwrite)
     finished = store.done() if store is not None else set()
     todo = [i for i in range(len(chunks)) if i not in finished]
     parts = {}
@@ -297,7 +299,10 @@ def read_study(output):
     ------
     ValueError
         If ``output`` is not a study's output or holds no finished chunk.
+    TypeError
+        If ``output`` is not a path.
     """
+    output = file_path(output, "output")
     manifest = read_manifest(output)
     return tidy_table(read_parts(output), StudySpec.from_dict(manifest["spec"]))
 

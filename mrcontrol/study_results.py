@@ -8,14 +8,40 @@ controller per road, and a metric against speed.
 
 from __future__ import annotations
 
+import control
 import numpy as np
 
-from ._checks import real
+from ._checks import real, sequence
+from .plotting import controller_color
 
 __all__ = ["study_summary", "study_ranking", "study_improvement", "plot_study_boxes",
            "plot_study_speed"]
 
 _FIXED = ("scenario", "controller", "road", "speed", "seed")
+
+
+def _check_table(table):
+    """``table`` if it is a study's DataFrame: one with the columns a study writes."""
+    import pandas as pd
+
+    accepted = (f"a pandas DataFrame written by mrcontrol.study (columns "
+                f"{', '.join(_FIXED)}, then parameters and metrics)")
+    if not isinstance(table, pd.DataFrame):
+        raise TypeError(f"table must be {accepted}, got {type(table).__name__}")
+    missing = [c for c in _FIXED if c not in table.columns]
+    if missing:
+        raise ValueError(f"table must be {accepted}; it has no column(s) "
+                         f"{', '.join(missing)}")
+    return table
+
+
+def _names(value, name):
+    """A string or a sequence of strings as a list of strings."""
+    names = [value] if isinstance(value, str) else sequence(value, name)
+    bad = [v for v in names if not isinstance(v, str)]
+    if bad:
+        raise TypeError(f"{name} must be a column name or a sequence of them, got {bad[0]!r}")
+    return names
 
 
 def _metric_names(table, metrics):
@@ -26,7 +52,7 @@ def _metric_names(table, metrics):
         known = columns[columns.index("seed") + 1:] if "seed" in columns else []
     if metrics is None:
         return list(known)
-    metrics = [metrics] if isinstance(metrics, str) else list(metrics)
+    metrics = _names(metrics, "metrics")
     missing = [m for m in metrics if m not in table.columns]
     if missing:
         raise ValueError(f"the table has no metric column(s) {', '.join(map(repr, missing))}; "
@@ -43,7 +69,7 @@ def _factor_names(table):
 
 
 def _by(table, by):
-    by = [by] if isinstance(by, str) else list(by)
+    by = _names(by, "by")
     missing = [b for b in by if b not in table.columns]
     if missing or not by:
         raise ValueError(f"by must name factor columns of the table ({', '.join(_FIXED[1:])}, "
@@ -78,8 +104,10 @@ def study_summary(table, metrics=None, by=("controller", "road"), percentiles=(5
     """
     import pandas as pd
 
+    table = _check_table(table)
     metrics, by = _metric_names(table, metrics), _by(table, by)
-    qs = [real(q, "percentiles", low=0.0, high=100.0) for q in percentiles]
+    qs = [real(q, "percentiles", low=0.0, high=100.0)
+          for q in sequence(percentiles, "percentiles")]
     grouped = table.groupby(by, observed=True, sort=True)
     frames = {}
     for m in metrics:
@@ -117,7 +145,7 @@ def study_ranking(table, metric, by="road", lower_is_better=True):
     ValueError
         For an unknown metric or factor.
     """
-    metric = _metric_names(table, [metric])[0]
+    metric = _metric_names(_check_table(table), [metric])[0]
     by = _by(table, by)
     means = table.groupby([*by, "controller"], observed=True)[metric].mean()
     ranks = means.groupby(level=list(range(len(by))), observed=True).rank(
@@ -158,9 +186,10 @@ def study_improvement(table, baseline="passive", metrics=None, by=("controller",
         If the baseline is not a controller of the table, or for an
         unknown metric or factor.
     """
+    table = _check_table(table)
     metrics, by = _metric_names(table, metrics), _by(table, by)
     labels = [str(c) for c in table["controller"].unique()]
-    if baseline not in labels:
+    if not isinstance(baseline, str) or baseline not in labels:
         raise ValueError(f"baseline {baseline!r} is not a controller of the study; its "
                          f"controllers are {', '.join(labels)}")
     is_base = (table["controller"] == baseline).to_numpy()
@@ -177,11 +206,23 @@ def study_improvement(table, baseline="passive", metrics=None, by=("controller",
 
 def _axes(ax, figsize):
     import matplotlib.pyplot as plt
+    from matplotlib.axes import Axes
 
     if ax is None:
         fig, ax = plt.subplots(figsize=figsize)
         return fig, ax
+    if not isinstance(ax, Axes):
+        raise TypeError(f"ax must be a matplotlib Axes or None, got {type(ax).__name__}")
     return ax.figure, ax
+
+
+def _plot(fig, ax, artists, legend):
+    """The :class:`control.ControlPlot` of a figure with one axes."""
+    lines = np.empty((1, 1), dtype=object)
+    lines[0, 0] = list(artists)
+    axes = np.empty((1, 1), dtype=object)
+    axes[0, 0] = ax
+    return control.ControlPlot(lines, axes, fig, legend=legend)
 
 
 def _metric_label(name):
@@ -217,40 +258,49 @@ def plot_study_boxes(table, metric, by="road", ax=None):
 
     Returns
     -------
-    fig : matplotlib.figure.Figure
-    ax : matplotlib.axes.Axes
+    control.ControlPlot
+        With ``axes`` of shape ``(1, 1)``, ``figure``, ``legend`` (one
+        entry per controller) and ``lines`` of shape ``(1, 1)``:
+        ``lines[0, 0]`` is the list of the boxes (patches), controller by
+        controller, each in the order of the groups it has. Each
+        controller is drawn in its colour (:func:`mrcontrol.controller_color`
+        of its label).
 
     Raises
     ------
     ValueError
-        For an unknown metric or factor.
+        For an unknown metric or factor, or a table without a study's
+        columns.
+    TypeError
+        If ``table`` is not a DataFrame or ``ax`` not an Axes.
     """
     from matplotlib.patches import Patch
 
-    metric = _metric_names(table, [metric])[0]
+    metric = _metric_names(_check_table(table), [metric])[0]
     by = _by(table, by)[0]
     groups, controllers = _categories(table[by]), _categories(table["controller"])
     fig, ax = _axes(ax, (max(5.0, 1.2 * len(groups) * max(1, len(controllers)) ** 0.5), 4.0))
     width = 0.8 / max(1, len(controllers))
-    handles = []
+    handles, boxes = [], []
     for j, controller in enumerate(controllers):
         rows = table[table["controller"] == controller]
         data = [rows.loc[rows[by] == g, metric].dropna().to_numpy() for g in groups]
         keep = [k for k, d in enumerate(data) if d.size]
         positions = np.arange(len(groups))[keep] + (j - (len(controllers) - 1) / 2) * width
-        color = f"C{j % 10}"
-        ax.boxplot([data[k] for k in keep], positions=positions, widths=0.9 * width,
-                   patch_artist=True, manage_ticks=False,
-                   boxprops={"facecolor": color, "alpha": 0.6},
-                   medianprops={"color": "black"}, flierprops={"markersize": 3})
+        color = controller_color(str(controller))
+        drawn = ax.boxplot([data[k] for k in keep], positions=positions, widths=0.9 * width,
+                           patch_artist=True, manage_ticks=False,
+                           boxprops={"facecolor": color, "alpha": 0.6},
+                           medianprops={"color": "black"}, flierprops={"markersize": 3})
+        boxes += drawn["boxes"]
         handles.append(Patch(facecolor=color, alpha=0.6, label=str(controller)))
     ax.set_xticks(np.arange(len(groups)), [str(g) for g in groups])
     ax.set_xlim(-0.6, len(groups) - 0.4)
     ax.set_xlabel(by)
     ax.set_ylabel(_metric_label(metric))
-    ax.legend(handles=handles, fontsize="small")
+    legend = ax.legend(handles=handles, fontsize="small")
     ax.grid(True, axis="y", alpha=0.3)
-    return fig, ax
+    return _plot(fig, ax, boxes, legend)
 
 
 def plot_study_speed(table, metric, road=None, ax=None, percentiles=(5, 95)):
@@ -271,43 +321,55 @@ def plot_study_speed(table, metric, road=None, ax=None, percentiles=(5, 95)):
 
     Returns
     -------
-    fig : matplotlib.figure.Figure
-    ax : matplotlib.axes.Axes
+    control.ControlPlot
+        With ``axes`` of shape ``(1, 1)``, ``figure``, ``legend`` and
+        ``lines`` of shape ``(1, 1)``: ``lines[0, 0]`` is the list of the
+        mean curves (one per controller and road). Each controller is
+        drawn in its colour (:func:`mrcontrol.controller_color` of its
+        label), each road in its own line style.
 
     Raises
     ------
     ValueError
-        For an unknown metric or road, or if no road of the table has a
-        speed.
+        For an unknown metric or road, a table without a study's columns,
+        or if no road of the table has a speed.
+    TypeError
+        If ``table`` is not a DataFrame, ``ax`` not an Axes, or
+        ``percentiles`` not a pair of numbers or None.
     """
-    metric = _metric_names(table, [metric])[0]
+    metric = _metric_names(_check_table(table), [metric])[0]
+    if percentiles is not None:
+        percentiles = sequence(percentiles, "percentiles")
+        if len(percentiles) != 2:
+            raise TypeError(f"percentiles must be a pair (low, high) or None, got "
+                            f"{percentiles!r}")
+        percentiles = [real(q, "percentiles", low=0.0, high=100.0) for q in percentiles]
     rows = table[table["speed"].notna()]
-    roads = _categories(rows["road"]) if road is None else \
-        ([road] if isinstance(road, str) else list(road))
+    roads = _categories(rows["road"]) if road is None else _names(road, "road")
     unknown = [r for r in roads if r not in set(rows["road"].astype(str))]
     if unknown or not roads:
         raise ValueError(f"no scenario with a speed on road(s) {unknown or roads}; roads "
                          f"driven at a speed: {', '.join(map(str, _categories(rows['road'])))}")
     fig, ax = _axes(ax, (6.0, 4.0))
     styles = ["-", "--", ":", "-."]
-    for j, controller in enumerate(_categories(rows["controller"])):
+    lines = []
+    for controller in _categories(rows["controller"]):
+        color = controller_color(str(controller))
         for k, name in enumerate(roads):
             part = rows[(rows["controller"] == controller) & (rows["road"] == name)]
             if part.empty:
                 continue
             grouped = part.groupby("speed")[metric]
             mean = grouped.mean()
-            color = f"C{j % 10}"
             label = str(controller) if len(roads) == 1 else f"{controller}, {name}"
-            ax.plot(mean.index, mean.to_numpy(), styles[k % 4], color=color, marker="o",
-                    markersize=3, label=label)
+            lines += ax.plot(mean.index, mean.to_numpy(), styles[k % 4], color=color,
+                             marker="o", markersize=3, label=label)
             if percentiles is not None:
-                low, high = (grouped.quantile(real(q, "percentiles", low=0.0, high=100.0)
-                                              / 100.0) for q in percentiles)
+                low, high = (grouped.quantile(q / 100.0) for q in percentiles)
                 ax.fill_between(mean.index, low.to_numpy(), high.to_numpy(), color=color,
                                 alpha=0.15, linewidth=0)
     ax.set_xlabel("speed (m/s)")
     ax.set_ylabel(_metric_label(metric))
-    ax.legend(fontsize="small")
+    legend = ax.legend(fontsize="small")
     ax.grid(True, alpha=0.3)
-    return fig, ax
+    return _plot(fig, ax, lines, legend)

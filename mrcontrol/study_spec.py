@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._checks import choice, positive, real
+from ._checks import choice, positive, real, sequence
 from .study_blocks import (
     DISTRIBUTIONS,
     ROAD_KINDS,
@@ -34,6 +34,7 @@ from .study_blocks import (
     controller_loops,
 )
 from .study_parts import (
+    ControllerSpec,
     RoadSpec,
     check_unique,
     normalise_controllers,
@@ -49,6 +50,28 @@ __all__ = ["StudySpec"]
 
 #: Metrics of a study when none are given (valid for any duration).
 DEFAULT_STUDY_METRICS = ("rms:a_p", "rms:a_s", "travel_rms", "tyre_load_ratio")
+
+#: What each factor accepts: the types of a single item, and words for the message.
+_FACTORS = {
+    "controllers": ((str, dict, ControllerSpec),
+                    "a registry name, a list of names or dicts {'name': ...}, or a dict "
+                    "{label: {'name': ...}}"),
+    "roads": ((str, dict, RoadSpec), "a road description {'kind': ...} or a list of them"),
+    "speeds": ((numbers.Real,), "a speed in m/s or a sequence of them"),
+    "seeds": ((numbers.Integral,), "a count or a sequence of integer seeds"),
+    "metrics": ((str,), "a metric name or a sequence of them"),
+}
+
+
+def _factor(value, name):
+    """A factor's value as given if it is a single item, else as a list (checked)."""
+    singles, accepted = _FACTORS[name]
+    if isinstance(value, singles) and not isinstance(value, (bool, np.bool_)):
+        return value
+    try:
+        return sequence(value, name)
+    except TypeError:
+        raise TypeError(f"{name} must be {accepted}, got {type(value).__name__}") from None
 
 
 @dataclass(frozen=True)
@@ -124,14 +147,17 @@ class StudySpec:
         def put(name, value):
             object.__setattr__(self, name, value)
 
-        speeds = self.speeds
+        speeds = _factor(self.speeds, "speeds")
         speeds = (speeds,) if isinstance(speeds, numbers.Real) else speeds
-        put("controllers", normalise_controllers(self.controllers))
-        put("roads", normalise_roads(self.roads))
+        put("controllers", normalise_controllers(_factor(self.controllers, "controllers")))
+        put("roads", normalise_roads(_factor(self.roads, "roads")))
         put("speeds", tuple(positive(v, f"speeds[{k}]") for k, v in enumerate(speeds)))
+        if self.params is not None and not isinstance(self.params, (dict, list, tuple)):
+            raise TypeError("params must be a dict {key: number | list | distribution}, got "
+                            f"{type(self.params).__name__}")
         put("params", normalise_params(self.params))
-        put("seeds", normalise_seeds(self.seeds))
-        put("metrics", normalise_metrics(self.metrics))
+        put("seeds", normalise_seeds(_factor(self.seeds, "seeds")))
+        put("metrics", normalise_metrics(_factor(self.metrics, "metrics")))
         put("damper", normalise_damper(self.damper))
         put("duration", positive(self.duration, "duration"))
         put("dt", real(self.dt, "dt", low=0.0, low_open=True, high=self.duration))

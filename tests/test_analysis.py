@@ -60,6 +60,8 @@ def test_plot_transmissibility_uses_hz_and_db():
     cplt = plot_transmissibility(transmissibility(outputs=["x_p"]))
     ax = cplt.axes[0, 0]
     assert "Hz" in ax.get_xlabel()
-    assert "dB" in ax.get_ylabel()
+    assert ax.get_yscale() == "log" and "(-)" in ax.get_ylabel()
+    ax = plot_transmissibility(transmissibility(outputs=["x_p"]), dB=True).axes[0, 0]
+    assert ax.get_yscale() == "linear" and "dB" in ax.get_ylabel()
     with pytest.raises(TypeError, match="FrequencyResponseData"):
         plot_transmissibility([1, 2])

@@ -83,15 +83,25 @@ def test_usage_errors_are_one_line_with_status_2(capsys, no_simulation, argv):
 def test_compare_prints_the_damper_and_the_designs(capsys):
     assert main(["compare", "--controllers", "skyhook", "--duration", "0.1"]) == 0
     out = capsys.readouterr().out
-    assert f"damper: {mrcontrol.paper_damper()!r}" in out
+    # One default damper: the CLI's is the Python API's (mrcontrol.compare).
+    assert f"damper: {mrcontrol.ChoiPolynomialDamper()!r}" in out
     assert "controller skyhook: c_sky=3000, width=0.001" in out
     assert "controller passive: no MR damper" in out
     assert out.index("damper:") < out.index("Comparison on")          # before the table
     assert main(["compare", "--controllers", "skyhook", "--duration", "0.1", "--json",
-                 "--damper", "viscous"]) == 0
+                 "--damper", "paper"]) == 0
     captured = capsys.readouterr()
     assert set(json.loads(captured.out)["values"]) == {"passive", "skyhook"}
-    assert f"damper: {mrcontrol.ChoiPolynomialDamper()!r}" in captured.err
+    assert f"damper: {mrcontrol.paper_damper()!r}" in captured.err
+
+
+def test_cli_compare_and_the_python_api_give_the_same_numbers(capsys):
+    assert main(["compare", "--controllers", "skyhook", "--duration", "0.5", "--json"]) == 0
+    cli = json.loads(capsys.readouterr().out)["values"]["skyhook"]
+    api = mrcontrol.compare(["skyhook"], mrcontrol.paper_step(), 0.5,
+                            dt=mrcontrol.PAPER_DT).table.values["skyhook"]
+    for metric, value in cli.items():
+        assert value == pytest.approx(api[metric], rel=1e-12), metric
 
 
 def test_paper_prints_its_damper_and_controller(capsys, monkeypatch):

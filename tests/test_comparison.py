@@ -44,8 +44,9 @@ def test_comparison_plots(result):
     cplt = plot_comparison(result)
     assert cplt.axes.shape == (3, 1)
     assert len(cplt.lines[1, 0]) == 3          # one seat-acceleration line each
-    ax = plot_improvements(result)
-    assert len(ax.patches) == 2 * len(result.table.metrics)
+    cplt = plot_improvements(result)
+    assert isinstance(cplt, control.ControlPlot)
+    assert len(cplt.axes[0, 0].patches) == 2 * len(result.table.metrics)
 
 
 def test_baseline_is_added_for_a_name_or_a_dict():

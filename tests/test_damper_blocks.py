@@ -7,6 +7,7 @@ import pytest
 from mrcontrol.damper import (
     AccelerationBranch,
     ChoiPolynomialDamper,
+    DamperModel,
     SpencerBoucWen,
     current_driver,
     damper_inverse,
@@ -109,8 +110,14 @@ def test_bad_arguments():
         current_driver(i_max=-1.0)
     with pytest.raises(TypeError, match="model"):
         mr_damper("choi")
-    with pytest.raises(TypeError, match="ChoiPolynomialDamper"):
-        damper_inverse(SpencerBoucWen())
+    class Viscous(DamperModel):          # a model without an inverse
+        i_max = 2.0
+
+        def force_xp(self, state, velocity, current):
+            return 1000.0 * velocity
+
+    with pytest.raises(TypeError, match="offers no inverse"):
+        damper_inverse(Viscous())
     with pytest.raises(ValueError, match="tau"):
         AccelerationBranch(tau=0.0)
     with pytest.raises(TypeError, match="branch"):
@@ -146,7 +153,9 @@ def test_branch_filter_converges_on_prescribed_motion():
 
 
 def test_plot_hysteresis_draws_both_views():
-    fig, (ax_x, ax_v) = plot_hysteresis(ChoiPolynomialDamper(), 0.005, 5.0, (0.0, 2.0))
+    cplt = plot_hysteresis(ChoiPolynomialDamper(), 0.005, 5.0, (0.0, 2.0))
+    assert isinstance(cplt, ct.ControlPlot) and cplt.axes.shape == (1, 2)
+    ax_x, ax_v = cplt.axes[0]
     assert len(ax_x.lines) == len(ax_v.lines) == 2
     x, f = ax_x.lines[1].get_data()
     v, _ = ax_v.lines[1].get_data()

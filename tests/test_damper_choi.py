@@ -139,7 +139,6 @@ def test_inverse_round_trip(branch):
     i_true = np.linspace(0.0, 2.0, 11)[None, :]
     f = d.force(v, i_true, branch)
     i_back, clipped = d.current_for_force(f, v, branch, return_clipped=True)
-    assert np.all((0.0 <= i_back) & (i_back <= 2.0))
     # Every force was produced by a current in range, so none is clipped and
     # the round trip is exact to rounding (1e-6 N asked; forces are < 1e4 N,
     # so rounding is ~1e-12 N except where C(v) ~ 0, where the force does not
@@ -172,8 +171,12 @@ def test_inverse_safe_where_denominator_vanishes():
     v0 = 0.5 * (lo + hi) / 1000.0
     v = v0 + np.array([-1e-9, 0.0, 1e-9, 1e-6])
     i, clipped = d.current_for_force(np.full(4, 1500.0), v, "lower", return_clipped=True)
-    assert np.all(np.isfinite(i)) and np.all((0 <= i) & (i <= 2.0))
+    # No division by ~0: a bound, and 0 A (least power) where the current has
+    # no effect, whichever side the request is on (a quotient by a tiny C(v)
+    # would give 2 A for one of the two signs, or NaN).
+    assert np.all(np.isin(i, [0.0, 2.0]))
     assert clipped.all()  # 1.5 kN is not reachable where the current has no effect
+    assert d.current_for_force([1500.0, -1500.0], v0, "lower").tolist() == [0.0, 0.0]
 
 
 # -- out of range --------------------------------------------------------

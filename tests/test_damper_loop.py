@@ -4,14 +4,15 @@ import control as ct
 import numpy as np
 import pytest
 
+from mrcontrol.closedloop import mr_quarter_car
 from mrcontrol.damper import (
     BOUC_WEN_SOLVER_SETTINGS,
     AccelerationBranch,
+    ChoiPolynomialDamper,
     SpencerBoucWen,
     current_driver,
     damper_inverse,
     mr_damper,
-    mr_quarter_car,
 )
 from mrcontrol.plant import quarter_car
 from mrcontrol.roads import bump, step
@@ -24,11 +25,6 @@ from mrcontrol.simulation import simulate
 ROADS = {"step": step(0.1, 0.05), "bump": bump(0.1, 2.0, 10.0, 0.05)}
 
 
-def _finite_response(resp):
-    for name in ("x_s", "a_s", "F_MR", "i"):
-        assert np.all(np.isfinite(np.asarray(resp.outputs[name]))), name
-
-
 def test_mr_quarter_car_signals():
     car = mr_quarter_car()
     assert car.name == "mr_car"
@@ -39,7 +35,6 @@ def test_mr_quarter_car_signals():
 @pytest.mark.parametrize("road", sorted(ROADS))
 def test_no_algebraic_loop_constant_current(road):
     resp = simulate(mr_quarter_car(), ROADS[road], 0.5, inputs={"i_cmd": 1.0})
-    _finite_response(resp)
     v = np.asarray(resp.outputs["v_rel"])
     assert np.abs(v).max() > 1.0  # the run leaves the fitted range, as intended
     assert np.allclose(np.asarray(resp.outputs["i"]), 1.0)
@@ -49,12 +44,19 @@ def test_no_algebraic_loop_with_inverse_in_the_loop():
     # Inverse -> driver -> damper -> plant -> v_rel -> inverse and damper.
     system = ct.interconnect(
         [quarter_car(), damper_inverse(), current_driver(), mr_damper()],
-        inputs=["x_r", "F_desired"], outputs=["x_s", "a_s", "F_MR", "i", "i_cmd"],
+        inputs=["x_r", "F_desired"], outputs=["x_s", "a_s", "F_MR", "i", "i_cmd", "v_rel"],
         check_unused=False)
     resp = simulate(system, ROADS["step"], 0.5, inputs={"F_desired": 800.0})
-    _finite_response(resp)
     f, i = np.asarray(resp.outputs["F_MR"]), np.asarray(resp.outputs["i"])
-    assert np.all((0.0 <= i) & (i <= 2.0))
+    # 800 N is out of reach at times (the step drives the piston at ~3 m/s):
+    # the current then sits at the bound whose force is nearer.
+    model = ChoiPolynomialDamper().with_branch(AccelerationBranch())
+    z, v = resp.states[list(resp.state_labels).index("damper_z")], resp.outputs["v_rel"]
+    ends = [model.state_force(z[None, :], v, current) for current in (0.0, 2.0)]
+    at_bound = (i == 0.0) | (i == 2.0)
+    other = np.where(i == 0.0, ends[1], ends[0])
+    assert np.count_nonzero(i == 0.0) > 10 and np.count_nonzero(i == 2.0) > 10
+    assert np.all(np.abs(f - 800.0)[at_bound] <= np.abs(other - 800.0)[at_bound] + 1e-6)
     # Where the current is not clipped, the damper gives the requested force:
     # both filter states see the same v_rel, so the inverse is exact (1e-6 N
     # round trip; 1e-3 N allows for the solver's interpolation of outputs).
@@ -64,10 +66,27 @@ def test_no_algebraic_loop_with_inverse_in_the_loop():
 
 
 def test_bouc_wen_swaps_in():
-    car = mr_quarter_car(damper=mr_damper(SpencerBoucWen()))
+    model = SpencerBoucWen()
+    car = mr_quarter_car(damper=mr_damper(model))
     assert car.input_labels == ["x_r", "i_cmd"]
-    resp = simulate(car, ROADS["bump"], 0.5, inputs={"i_cmd": 1.0}, **BOUC_WEN_SOLVER_SETTINGS)
-    _finite_response(resp)
+    resp = simulate(car, ROADS["bump"], 0.3, inputs={"i_cmd": 1.0}, **BOUC_WEN_SOLVER_SETTINGS)
+    # The loop runs Spencer's damper: its force is the model's force of the
+    # block's states, the accumulator preload -k1 x0 = -71.5 N at rest ...
+    labels = list(resp.state_labels)
+    state = np.vstack([resp.states[labels.index(f"damper_{s}")] for s in "xyzu"])
+    v, f = np.asarray(resp.outputs["v_rel"]), np.asarray(resp.outputs["F_MR"])
+    np.testing.assert_allclose(f, model.force(state, v), rtol=1e-9, atol=1e-9)
+    assert f[0] == pytest.approx(-71.5, abs=1e-9)
+    # ... and the current acts through the coil filter: from rest to
+    # 1 A -> 1.125 V as u(t) = 1.125 (1 - exp(-eta t)), eta = 190 1/s.
+    t = np.asarray(resp.time)
+    early = t < 0.03
+    np.testing.assert_allclose(state[3, early], 1.125 * (1.0 - np.exp(-190.0 * t[early])),
+                               rtol=1e-4, atol=1e-6)
+    # The Choi damper, at the same current, has neither (rest force -20.3 N,
+    # no coil state).
+    choi = simulate(mr_quarter_car(), ROADS["bump"], 0.3, inputs={"i_cmd": 1.0})
+    assert abs(choi.outputs["F_MR"][0] + 71.5) > 20.0 and choi.state_labels[-1] == "damper_z"
 
 
 def test_closed_loop_converges_as_tau_is_refined():

@@ -74,10 +74,15 @@ def test_random_road_h1_of_the_passive_car(passive):
 
 def test_plot_over_the_linear_transmissibility(passive_frd):
     cplt = plot_loop_transmissibility({"simulated passive": passive_frd})
-    lines = cplt.lines[0, 0]
+    assert isinstance(cplt, control.ControlPlot) and cplt.axes.shape == (1, 2)
+    lines = cplt.lines[0, 0]                  # x_p / x_r: the linear curve, the measured one
     assert len(lines) == 2 and lines[1].get_marker() == "o"
     assert np.allclose(lines[1].get_xdata(), FREQUENCIES)
-    assert isinstance(cplt, type(mrcontrol.plot_transmissibility()))
+    assert "(-)" in cplt.axes[0, 0].get_ylabel()
+    assert "(1/s^2)" in cplt.axes[0, 1].get_ylabel()          # a_p / x_r apart
+    assert lines[1].get_color() == mrcontrol.controller_color("simulated passive")
+    phased = plot_loop_transmissibility({"passive": passive_frd}, output="x_p", phase=True)
+    assert phased.axes.shape == (2, 1) and phased.axes[1, 0].get_ylabel() == "phase (deg)"
 
 
 def test_bad_input(passive):

@@ -12,14 +12,14 @@ from mrcontrol.fuzzy import paper_fuzzy_system, plot_membership, plot_rule_table
 
 def test_membership_plot_has_one_line_per_term():
     fis = paper_fuzzy_system()
-    ax = plot_membership(fis.outputs[0])
+    ax = plot_membership(fis.outputs[0]).axes[0, 0]
     assert len(ax.lines) == 7 and ax.get_xlabel() == "C"
     plt.close("all")
 
 
 @pytest.mark.parametrize("kind", ["3d", "contour"])
 def test_surface_plot(kind):
-    ax = plot_surface(paper_fuzzy_system(), kind=kind, n=11)
+    ax = plot_surface(paper_fuzzy_system(), kind=kind, n=11).axes[0, 0]
     assert ax.get_xlabel() == "Vs" and ax.get_ylabel() == "Vrel"
     plt.close("all")
     with pytest.raises(ValueError, match="kind"):
@@ -27,7 +27,7 @@ def test_surface_plot(kind):
 
 
 def test_rule_table_plot_shows_table_2():
-    ax = plot_rule_table(paper_fuzzy_system())
+    ax = plot_rule_table(paper_fuzzy_system()).axes[0, 0]
     texts = [t.get_text() for t in ax.texts]
     assert len(texts) == 25 and texts[0] == "PL" and texts[-1] == "NL"
     plt.close("all")

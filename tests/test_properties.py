@@ -176,24 +176,6 @@ PATHS = {("read_fis", "path"), ("read_study", "output")}
 #: Gaps in modules owned elsewhere (see docs/reliability.rst): strict xfail,
 #: so the test fails as soon as the fix lands and the entry must go.
 KNOWN_GAPS = {
-    "LoopBlocks": "closedloop.py: the dataclass accepts any value for its blocks",
-    "sensors": "closedloop.py: signals is not checked to be a sequence of names",
-    "controller_kind": "closedloop.py: AttributeError for a non-block",
-    "mr_quarter_car": "closedloop.py: the damper message does not name 'damper'",
-    "Comparison": "comparison.py: table, responses, road and off_ground are not checked",
-    "compare_on_roads": "comparison.py: controllers is not checked to be a sequence",
-    "passive_statespace": "plant.py: name is not checked before control.ss",
-    "plant_dynamics": "plant.py: x, u and params are not checked (IndexError, KeyError)",
-    "plant_outputs": "plant.py: x, u and params are not checked (IndexError, KeyError)",
-    "plot_loop_transmissibility": "frequency.py: systems is not checked to be a sequence",
-    "StudySpec": "study_spec.py: controllers is not checked to be a sequence",
-    "study": "studies.py: controllers is not checked to be a sequence",
-    "read_study": "studies.py: output is not checked to be a path",
-    "study_summary": "study_results.py: table is not checked to be a study's DataFrame",
-    "study_ranking": "study_results.py: table is not checked",
-    "study_improvement": "study_results.py: table is not checked",
-    "plot_study_boxes": "study_results.py: table is not checked",
-    "plot_study_speed": "study_results.py: table is not checked",
 }
 
 

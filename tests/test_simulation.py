@@ -1,6 +1,7 @@
 import control
 import numpy as np
 import pytest
+import scipy.integrate
 
 import mrcontrol
 from mrcontrol import bump, passive_statespace, quarter_car, rms, simulate, step
@@ -57,11 +58,49 @@ def test_step_rms_converges_as_output_sampling_is_refined():
     assert diffs[-1] < 1e-4 * values[-1]
 
 
-def test_user_solver_options_are_passed_through():
-    fine = simulate(quarter_car(), step(0.1, 0.5), 1.0,
-                    solve_ivp_method="LSODA", solve_ivp_kwargs={"rtol": 1e-9, "atol": 1e-12})
-    ref = simulate(quarter_car(), step(0.1, 0.5), 1.0)
-    np.testing.assert_allclose(fine.outputs["x_p"], ref.outputs["x_p"], atol=1e-6)
+def _step_error(**solver):
+    """Largest error of the seat on a 10 cm step (relative), against the exact answer.
+
+    The exact answer is the linear car's step response by the matrix
+    exponential (``control.forced_response`` of a constant input), shifted
+    to the step at 0.5 s.
+    """
+    resp = simulate(quarter_car(), step(0.1, 0.5), 1.0, dt=0.01, engine="python-control",
+                    **solver)
+    after = resp.time >= 0.5
+    sys = passive_statespace()[["x_p"], ["x_r"]]
+    exact = np.zeros_like(resp.time)
+    exact[after] = 0.1 * control.forced_response(sys, resp.time[after] - 0.5,
+                                                 np.ones(after.sum())).outputs
+    return float(np.abs(resp.outputs["x_p"] - exact).max() / np.abs(exact).max())
+
+
+def test_user_tolerances_change_the_answer():
+    # Measured: default options (rtol 1e-6, atol 1e-9) 5e-9, tight 4e-13,
+    # loose 1.4e-2. A tolerance dropped on the way to the solver would give
+    # the default's error, which fails either bound by a factor of >= 50.
+    default = _step_error()
+    tight = _step_error(solve_ivp_kwargs={"rtol": 1e-10, "atol": 1e-13})
+    loose = _step_error(solve_ivp_kwargs={"rtol": 1e-1, "atol": 1e-1})
+    assert tight < 1e-10 < default < 1e-4 < loose, (tight, default, loose)
+
+
+def test_user_solver_options_reach_solve_ivp(monkeypatch):
+    calls, solve_ivp = [], scipy.integrate.solve_ivp
+
+    def spy(*args, **kwargs):
+        calls.append(kwargs)
+        return solve_ivp(*args, **kwargs)
+
+    monkeypatch.setattr(scipy.integrate, "solve_ivp", spy)   # python-control calls it so
+    simulate(quarter_car(), step(0.1, 0.5), 1.0, solve_ivp_method="LSODA",
+             solve_ivp_kwargs={"rtol": 1e-9, "atol": 1e-12, "first_step": 1e-5,
+                               "max_step": 0.05})
+    assert len(calls) == 2                       # one per piece: cut at the step
+    for kwargs in calls:
+        assert kwargs["method"] == "LSODA" and kwargs["first_step"] == 1e-5
+        assert kwargs["rtol"] == 1e-9 and kwargs["atol"] == 1e-12
+        assert kwargs["max_step"] == 0.05        # a step road sets no lower limit
     with pytest.raises(ValueError):
         simulate(quarter_car(), step(0.1, 0.5), 1.0, solve_ivp_method="NoSuchMethod")
 

@@ -5,6 +5,9 @@ import os
 import pickle
 import time
 
+import control
+import matplotlib.colors as mcolors
+import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 import pytest
@@ -232,10 +235,22 @@ def test_results_helpers(table):
     assert change.loc[("sky", "ISO C"), "rms:a_p"] == pytest.approx(expected)
     with pytest.raises(ValueError, match="baseline 'fuzzy'"):
         study_improvement(table, baseline="fuzzy")
-    fig, ax = plot_study_boxes(table, "rms:a_p")
+    boxes = plot_study_boxes(table, "rms:a_p")
+    assert isinstance(boxes, control.ControlPlot) and boxes.axes.shape == (1, 1)
+    ax = boxes.axes[0, 0]
     assert [t.get_text() for t in ax.get_xticklabels()] == ["ISO C", "paper_bump"]
-    fig, ax = plot_study_speed(table, "tyre_load_ratio")
-    assert len(ax.get_lines()) == 2
+    assert len(boxes.lines[0, 0]) == 4              # 2 controllers x 2 roads
+    # Each controller in its own fixed colour, in the boxes and the legend.
+    assert [mcolors.to_hex(b.get_facecolor()) for b in boxes.lines[0, 0]] == \
+        [mrcontrol.controller_color(c) for c in ("passive", "passive", "sky", "sky")]
+    assert [t.get_text() for t in boxes.legend.get_texts()] == ["passive", "sky"]
+    speed = plot_study_speed(table, "tyre_load_ratio", ax=plt.subplots()[1])
+    assert isinstance(speed, control.ControlPlot)
+    assert len(speed.axes[0, 0].get_lines()) == 2 and len(speed.lines[0, 0]) == 2
+    assert [mcolors.to_hex(line.get_color()) for line in speed.lines[0, 0]] == \
+        [mrcontrol.controller_color(c) for c in ("passive", "sky")]
+    assert speed.figure is speed.axes[0, 0].figure
+    plt.close("all")
     with pytest.raises(ValueError, match="no metric column"):
         study_summary(table, metrics=["vdv:a_p"])
 

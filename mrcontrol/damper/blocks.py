@@ -5,13 +5,19 @@ Signals
 ``damper``  (:func:`mr_damper`)
     inputs ``v_rel`` (piston velocity, m/s, positive in extension) and ``i``
     (coil current actually flowing, A); output ``F_MR`` (N, positive when
-    resisting extension). Choi model: one state ``z`` (branch filter, m/s).
+    resisting extension); the states of the damper model (Choi: ``z``, the
+    branch filter; Bouc-Wen: ``x, y, z, u``).
 ``driver``  (:func:`current_driver`)
     input ``i_cmd`` (A), output ``i`` (A): saturation to [0, i_max] and an
     optional first-order lag (state ``i``).
 ``inverse`` (:func:`damper_inverse`)
-    inputs ``F_desired`` (N, F_MR convention) and ``v_rel`` (m/s); output
-    ``i_cmd`` (A) in [0, i_max]; one state ``z`` (its own branch filter).
+    inputs ``F_desired`` (N, F_MR convention) and ``v_rel`` (m/s), and ``i``
+    (A) for a model whose state reads the current; output ``i_cmd`` (A) in
+    [0, i_max]; the states of the damper model (its own copy, following the
+    same ``v_rel`` and current as the damper's).
+
+Both damper blocks are built from a :class:`~mrcontrol.damper.DamperModel`
+and call only its protocol functions, so a user's model works in them.
 
 Parameters are bound in closures when a block is built; the blocks carry no
 python-control ``params``, so nothing collides when ``interconnect`` merges
@@ -36,60 +42,49 @@ import numpy as np
 from .._blocks import make_block, namespace
 from .._checks import positive
 from ._checks import check_block_signals
-from .boucwen import SpencerBoucWen, bouc_wen_damper
-from .branch import AccelerationBranch
+from .boucwen import SpencerBoucWen
 from .choi import ChoiPolynomialDamper
+from .model import as_damper_model, declared, offers_inverse
 
-__all__ = ["mr_damper", "current_driver", "damper_inverse"]
-
-
-def _check_branch(branch):
-    if branch is None:
-        return AccelerationBranch()
-    if not isinstance(branch, AccelerationBranch):
-        raise TypeError(f"branch must be an AccelerationBranch, got {type(branch).__name__}")
-    return branch
+__all__ = ["mr_damper", "current_driver", "damper_inverse", "bouc_wen_damper"]
 
 
-def _branch_block(name, inputs, output, branch, velocity_index, output_function, rebuild,
-                  key, allow=()):
-    """Block with one branch-filter state; ``output_function(u, weight)``.
-
-    Inputs in ``allow`` may be NaN (see :func:`._checks.check_block_signals`).
-    """
-
-    def updfcn(t, x, u, params):
-        u = check_block_signals(name, inputs, u, t, allow=allow)
-        return namespace(x, u).stack([branch.derivative(x[0], u[velocity_index])])
-
-    def outfcn(t, x, u, params):
-        u = check_block_signals(name, inputs, u, t, allow=allow)
-        weight = branch.upper_weight(x[0], u[velocity_index])
-        return namespace(x, u).stack([output_function(u, weight)])
-
-    return make_block(updfcn, outfcn, inputs=inputs, outputs=[output],
-                      states=branch.state_names, name=name,
-                      feedthrough={output: tuple(inputs)}, rebuild=rebuild,
-                      key=(*key, branch.tau, branch.a_eps))
+def _model(model, branch):
+    """The checked damper model, with ``branch`` for a two-branch model."""
+    model = as_damper_model(ChoiPolynomialDamper() if model is None else model, "model")
+    with_branch = getattr(model, "with_branch", None)
+    if callable(with_branch):
+        return with_branch(branch)        # the default branch mechanism where None
+    if branch is not None:
+        raise TypeError(f"branch applies to two-branch models (with with_branch, e.g. Choi) "
+                        f"only; {type(model).__name__} has its own state")
+    return model
 
 
-def _choi_key(model):
-    return ("choi", model.coefficients, model.i_max, model.v_fit, model.extrapolation,
-            model.beyond_slope)
+def _key(kind, model, *extra):
+    key = getattr(model, "cache_key", None)
+    return None if key is None else (kind, key, *extra)
+
+
+def _attach(block, model):
+    # The model travels with its block: closed_loop pairs the block with
+    # the inverse of that model.
+    block.damper_model = model
+    return block
 
 
 def mr_damper(model=None, *, branch=None, name="damper"):
-    """MR damper as a python-control block.
+    """MR damper as a python-control block, from any damper model.
 
     Parameters
     ----------
-    model : ChoiPolynomialDamper or SpencerBoucWen, optional
-        Damper model; default ``ChoiPolynomialDamper()`` (corrected
-        coefficients, viscous extrapolation, i_max = 2 A). A
-        :class:`SpencerBoucWen` gives the Bouc-Wen block of
-        :func:`bouc_wen_damper`, with the same inputs and output.
+    model : DamperModel, optional
+        Damper model (:class:`ChoiPolynomialDamper`, :class:`SpencerBoucWen`
+        or a user's :class:`DamperModel`); default
+        ``ChoiPolynomialDamper()`` (corrected coefficients, viscous
+        extrapolation, i_max = 2 A).
     branch : AccelerationBranch, optional
-        Branch mechanism of the Choi model; default
+        Branch mechanism of a two-branch model (Choi); default
         ``AccelerationBranch()`` (tau = 1 ms, a_eps = 0.1 m/s^2).
     name : str, optional
         Block name, default ``"damper"``.
@@ -97,14 +92,19 @@ def mr_damper(model=None, *, branch=None, name="damper"):
     Returns
     -------
     control.NonlinearIOSystem
-        Inputs ``v_rel`` (m/s), ``i`` (A); output ``F_MR`` (N). The current
-        is saturated to [0, model.i_max]. The Choi block has one state ``z``;
-        start it at the initial piston velocity (0 from rest).
+        Inputs ``v_rel`` (m/s), ``i`` (A); output ``F_MR`` (N); the states of
+        the model (``state_names``; Choi: ``z``, start it at the initial
+        piston velocity, 0 from rest). The current is saturated to
+        [0, model.i_max]. The block carries its model as
+        ``block.damper_model`` (for a Choi model with its branch mechanism, a
+        :class:`BranchedDamper`).
 
     Raises
     ------
     TypeError
-        If ``model`` or ``branch`` is of the wrong type.
+        If ``model`` does not implement :class:`DamperModel`, or ``branch``
+        is given for a model without a branch mechanism or is not an
+        :class:`AccelerationBranch`.
 
     Examples
     --------
@@ -116,75 +116,137 @@ def mr_damper(model=None, *, branch=None, name="damper"):
     >>> d.outfcn(0.0, np.zeros((1, 3)), np.array([[0.1] * 3, [0.0, 1.0, 2.0]]), {}).shape
     (1, 3)
     """
-    if model is None:
-        model = ChoiPolynomialDamper()
-    if isinstance(model, SpencerBoucWen):
-        if branch is not None:
-            raise TypeError("branch applies to the Choi model only; the Bouc-Wen "
-                            "model has its own hysteresis state")
-        return bouc_wen_damper(model, name=name)
-    if not isinstance(model, ChoiPolynomialDamper):
-        raise TypeError("model must be a ChoiPolynomialDamper or SpencerBoucWen, "
-                        f"got {type(model).__name__}")
-    branch = _check_branch(branch)
+    model = _model(model, branch)
+    inputs, i_max = ("v_rel", "i"), model.i_max
 
-    def force(u, weight):
-        return model._force(u[0], namespace(u).clip(u[1], 0.0, model.i_max), weight)
+    def updfcn(t, x, u, params):
+        u = check_block_signals(name, inputs, u, t)
+        xp = namespace(x, u)
+        return model.derivative_xp(x, u[0], xp.clip(u[1], 0.0, i_max))
 
-    return _branch_block(name, ("v_rel", "i"), "F_MR", branch, 0, force,
-                         lambda new: mr_damper(model, branch=branch, name=new),
-                         ("damper", *_choi_key(model)))
+    def outfcn(t, x, u, params):
+        u = check_block_signals(name, inputs, u, t)
+        xp = namespace(x, u)
+        return xp.stack([model.force_xp(x, u[0], xp.clip(u[1], 0.0, i_max))])
+
+    reads = inputs if declared(model, "force_reads_current") else ("v_rel",)
+    block = make_block(updfcn if model.state_names else None, outfcn, inputs=inputs,
+                       outputs=["F_MR"], states=model.state_names, name=name,
+                       feedthrough={"F_MR": reads}, array_api=declared(model, "array_api"),
+                       rebuild=lambda new: mr_damper(model, name=new),
+                       key=_key("damper", model))
+    return _attach(block, model)
 
 
-def damper_inverse(model=None, i_max=None, *, branch=None, name="inverse"):
-    """Inverse Choi model (paper eq. 4) as a block: desired force -> current.
+def bouc_wen_damper(model=None, name="damper"):
+    """Spencer Bouc-Wen damper block, interchangeable with the Choi block.
 
     Parameters
     ----------
-    model : ChoiPolynomialDamper, optional
-        The damper model to invert; default ``ChoiPolynomialDamper()``.
+    model : SpencerBoucWen, optional
+        Default ``SpencerBoucWen()``.
+    name : str, optional
+        Block name, default ``"damper"``.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        :func:`mr_damper` of the model: inputs ``v_rel`` (m/s), ``i`` (A);
+        output ``F_MR`` (N); states ``x, y, z, u`` (all 0 at rest).
+        Simulate with :data:`BOUC_WEN_SOLVER_SETTINGS`.
+
+    Raises
+    ------
+    TypeError
+        If ``model`` is not a :class:`SpencerBoucWen`.
+
+    Examples
+    --------
+    >>> from mrcontrol.damper import bouc_wen_damper
+    >>> bouc_wen_damper().state_labels
+    ['x', 'y', 'z', 'u']
+    """
+    if model is None:
+        model = SpencerBoucWen()
+    if not isinstance(model, SpencerBoucWen):
+        raise TypeError(f"model must be a SpencerBoucWen, got {type(model).__name__}")
+    return mr_damper(model, name=name)
+
+
+def damper_inverse(model=None, i_max=None, *, branch=None, name="inverse"):
+    """Inverse damper model as a block: desired force -> current command.
+
+    The block runs its own copy of the model's state (for Choi the branch
+    filter, for Bouc-Wen ``x, y, z, u``), driven by the same ``v_rel`` and,
+    where the state reads it, the current flowing in the damper: started from
+    the damper's initial state it follows the damper's state exactly, and
+    the output is the current that gives the desired force at that state
+    (:meth:`DamperModel.current_xp`).
+
+    Parameters
+    ----------
+    model : DamperModel, optional
+        The damper model to invert, one that offers an inverse; default
+        ``ChoiPolynomialDamper()``.
     i_max : float, optional
-        Largest current in A; default ``model.i_max``.
+        Largest current in A; default ``model.i_max`` (the model's inverse
+        never asks for more than that).
     branch : AccelerationBranch, optional
-        Branch mechanism, default ``AccelerationBranch()``. Use the same
-        settings as the damper block: the two filter states then follow the
-        same ``v_rel`` identically.
+        Branch mechanism of a two-branch model (Choi), default
+        ``AccelerationBranch()``. Use the same settings as the damper block:
+        the two filter states then follow the same ``v_rel`` identically.
     name : str, optional
         Block name, default ``"inverse"``.
 
     Returns
     -------
     control.NonlinearIOSystem
-        Inputs ``F_desired`` (N), ``v_rel`` (m/s); output ``i_cmd`` (A),
-        the nearest achievable current in [0, i_max]
-        (:meth:`ChoiPolynomialDamper.current_for_force`), NaN (an invalid
-        command, for :func:`mrcontrol.failsafe`) where ``F_desired`` is NaN
-        or infinite; one state ``z``.
+        Inputs ``F_desired`` (N), ``v_rel`` (m/s) and, for a model whose
+        state reads the current (``state_reads_current``, e.g. Bouc-Wen),
+        ``i`` (A, connect the current flowing in the damper); output
+        ``i_cmd`` (A), the nearest achievable current in [0, i_max]
+        (:meth:`ChoiPolynomialDamper.current_for_force` for Choi), NaN (an
+        invalid command, for :func:`mrcontrol.failsafe`) where ``F_desired``
+        is NaN or infinite; the model's states.
 
     Raises
     ------
     TypeError
-        If ``model`` is not a :class:`ChoiPolynomialDamper`.
+        If ``model`` is not a :class:`DamperModel`, offers no inverse, or
+        ``branch`` does not apply.
     ValueError
         If ``i_max`` is not positive.
     """
-    if model is None:
-        model = ChoiPolynomialDamper()
-    if not isinstance(model, ChoiPolynomialDamper):
-        raise TypeError("damper_inverse needs a ChoiPolynomialDamper (the Bouc-Wen "
-                        f"model has no algebraic inverse), got {type(model).__name__}")
+    model = _model(model, branch)
+    if not offers_inverse(model):
+        raise TypeError(f"model {model!r} offers no inverse (current_xp): a damper_inverse "
+                        "needs a model that gives the current for a force")
     i_max = model.i_max if i_max is None else positive(i_max, "i_max")
-    branch = _check_branch(branch)
+    model_i_max = model.i_max
+    reads_current = bool(model.state_names) and declared(model, "state_reads_current")
+    inputs = ("F_desired", "v_rel", "i") if reads_current else ("F_desired", "v_rel")
 
-    def current(u, weight):
-        xp = namespace(u)
+    def updfcn(t, x, u, params):
+        u = check_block_signals(name, inputs, u, t, allow=("F_desired",))
+        xp = namespace(x, u)
+        current = xp.clip(u[2], 0.0, model_i_max) if reads_current else 0.0 * u[1]
+        return model.derivative_xp(x, u[1], current)
+
+    def outfcn(t, x, u, params):
+        u = check_block_signals(name, inputs, u, t, allow=("F_desired",))
+        xp = namespace(x, u)
         valid = xp.isfinite(u[0])
         force = xp.where(valid, u[0], 0.0)        # no NaN or inf in the arithmetic
-        return xp.where(valid, model._current(force, u[1], weight, i_max)[0], np.nan)
+        current = xp.clip(model.current_xp(force, u[1], x), 0.0, i_max)
+        return xp.stack([xp.where(valid, current, np.nan)])
 
-    return _branch_block(name, ("F_desired", "v_rel"), "i_cmd", branch, 1, current,
-                         lambda new: damper_inverse(model, i_max, branch=branch, name=new),
-                         ("inverse", i_max, *_choi_key(model)), allow=("F_desired",))
+    block = make_block(updfcn if model.state_names else None, outfcn, inputs=inputs,
+                       outputs=["i_cmd"], states=model.state_names, name=name,
+                       feedthrough={"i_cmd": ("F_desired", "v_rel")},
+                       array_api=declared(model, "array_api"),
+                       rebuild=lambda new: damper_inverse(model, i_max, name=new),
+                       key=_key("inverse", model, i_max))
+    return _attach(block, model)
 
 
 def current_driver(i_max=2.0, time_constant=None, name="driver"):

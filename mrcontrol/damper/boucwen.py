@@ -14,22 +14,33 @@ the filtered command voltage::
 
 ``v`` is the command voltage, 0 to 2.25 V in Spencer's tests; ``u`` is the
 first-order filter of the coil dynamics.
+
+Inverse: at a known state and piston velocity the force depends on ``u``
+alone, ``F(u) = (c1a + c1b u) (P + Q u) / (S + T u) + k1 (x - x0)`` with
+``P = alpha_a z + c0a x' + k0 (x - y)``, ``Q = alpha_b z + c0b x'``,
+``S = c0a + c1a``, ``T = c0b + c1b``: ``F(u) = F_desired`` is a quadratic in
+``u`` (nearly affine: ``c1b`` is 1 % of ``c1a``).
+:meth:`SpencerBoucWen.current_xp` solves it in [0, u_max], takes the nearest
+achievable force where there is no solution, and returns the current whose
+voltage the coil filter settles to. The coil filter itself (``eta``, about
+30 Hz) delays the force after a change of the command; the inverse does not
+anticipate it.
 """
 
 from dataclasses import dataclass, fields
 
 import numpy as np
 
-from .._blocks import make_block, namespace
+from .._blocks import namespace
 from .._checks import positive, real
-from ._checks import check_block_signals, not_nan
+from ._checks import not_nan
+from .model import DamperModel
 
 __all__ = [
     "SpencerParameters",
     "SPENCER_1997",
     "BOUC_WEN_SOLVER_SETTINGS",
     "SpencerBoucWen",
-    "bouc_wen_damper",
 ]
 
 
@@ -110,7 +121,7 @@ BOUC_WEN_SOLVER_SETTINGS = {
 }
 
 
-class SpencerBoucWen:
+class SpencerBoucWen(DamperModel):
     """Spencer's modified Bouc-Wen MR damper driven through a current.
 
     Parameters
@@ -133,9 +144,27 @@ class SpencerBoucWen:
     simulation), ``y`` internal displacement (m), ``z`` evolutionary
     variable (m), ``u`` filtered command voltage (V). At rest the force is
     the accumulator preload ``-k1 x0`` (-71.5 N for :data:`SPENCER_1997`).
+
+    As a :class:`~mrcontrol.damper.DamperModel`: the force reads the current
+    only through the filtered voltage ``u`` (``force_reads_current`` is
+    False); :meth:`current_xp` is the inverse (see the module notes), and
+    the validated :meth:`state_current` its checked form.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mrcontrol.damper import SpencerBoucWen
+    >>> m = SpencerBoucWen()
+    >>> state = np.array([0.002, 0.001, 0.004, 0.0])
+    >>> i = m.state_current(800.0, 0.1, state)
+    >>> u = float(m.command_voltage(i))            # the voltage the coil settles to
+    >>> round(float(m.force([*state[:3], u], 0.1)), 6)
+    800.0
     """
 
     state_names = ("x", "y", "z", "u")
+    force_reads_current = False
+    state_reads_current = True
 
     def __init__(self, parameters=SPENCER_1997, i_max=2.0):
         if not isinstance(parameters, SpencerParameters):
@@ -150,6 +179,11 @@ class SpencerBoucWen:
 
     def __repr__(self):
         return f"SpencerBoucWen(i_max={self.i_max!r})"
+
+    @property
+    def cache_key(self):
+        """Parameters and current scale (see :class:`DamperModel`)."""
+        return ("bouc_wen", self.parameters, self.i_max)
 
     def command_voltage(self, current):
         """Command voltage in V for a current in A (saturated to [0, i_max])."""
@@ -216,47 +250,70 @@ class SpencerBoucWen:
         ydot, c1 = self._internal_velocity(state, velocity)
         return c1 * ydot + self.parameters.k1 * (state[0] - self.parameters.x0)
 
+    # -- the damper-model protocol (array level, any namespace) -----------
+    def derivative_xp(self, state, velocity, current):
+        """State derivative (array level; see :meth:`derivatives`)."""
+        return self._derivatives(state, velocity, current)
 
-def bouc_wen_damper(model=None, name="damper"):
-    """Spencer Bouc-Wen damper block, interchangeable with the Choi block.
+    def force_xp(self, state, velocity, current):
+        """Force from the state (array level; the current acts through ``u``)."""
+        return self._force(state, velocity)
 
-    Parameters
-    ----------
-    model : SpencerBoucWen, optional
-        Default ``SpencerBoucWen()``.
-    name : str, optional
-        Block name, default ``"damper"``.
+    def current_xp(self, force, velocity, state):
+        """Current whose filtered voltage gives ``force`` (array level).
 
-    Returns
-    -------
-    control.NonlinearIOSystem
-        Inputs ``v_rel`` (m/s), ``i`` (A); output ``F_MR`` (N); states
-        ``x, y, z, u`` (all 0 at rest). Simulate with
-        :data:`BOUC_WEN_SOLVER_SETTINGS`.
+        Solves ``F(u) = force`` (the module notes) for the filtered voltage
+        ``u`` in [0, u_max] at the state's ``x, y, z``; where no voltage
+        gives the force, the one giving the nearest achievable force (an end
+        of the range, or an extremum of ``F`` inside it). Returns the current
+        ``u i_max / u_max``.
+        """
+        p = self.parameters
+        if p.u_max <= 0:
+            return 0.0 * (force + velocity + state[0])
+        xp = namespace(force, velocity, state)
+        x, y, z = state[0], state[1], state[2]
+        n0, n1, n2, s, t = _force_polynomial(p, x, y, z, velocity)
+        g = force - p.k1 * (x - p.x0)
+        # F(u) = force:  n2 u^2 + (n1 - g t) u + (n0 - g s) = 0.
+        zero = 0.0 * g
+        u = xp.clip(xp.stack([
+            zero, zero + p.u_max,
+            *_quadratic_roots(xp, n2 + zero, n1 - g * t, n0 - g * s),
+            # the extrema of F(u): n2 t u^2 + 2 n2 s u + (n1 s - n0 t) = 0
+            *_quadratic_roots(xp, n2 * t + zero, 2.0 * n2 * s + zero, n1 * s - n0 * t + zero)]),
+            0.0, p.u_max)
+        den = s + u * t
+        f = xp.where(den > 0, (n0 + u * (n1 + u * n2)) / xp.where(den > 0, den, 1.0), 0.0)
+        # The candidate nearest the request; the first of equals (0 V before the rest).
+        index = xp.argmin(xp.abs(f - g), axis=0)
+        best = xp.take_along_axis(u, xp.expand_dims(index, axis=0), axis=0)[0]
+        return best * (self.i_max / p.u_max) + 0.0      # + 0.0: no -0.0
 
-    Examples
-    --------
-    >>> from mrcontrol.damper import bouc_wen_damper
-    >>> bouc_wen_damper().state_labels
-    ['x', 'y', 'z', 'u']
+
+def _force_polynomial(p, x, y, z, velocity):
+    """``F - k1 (x - x0) = (n0 + n1 u + n2 u^2) / (s + t u)`` at a state and velocity."""
+    big_p = p.alpha_a * z + p.c0a * velocity + p.k0 * (x - y)
+    big_q = p.alpha_b * z + p.c0b * velocity
+    n0 = p.c1a * big_p
+    n1 = p.c1a * big_q + p.c1b * big_p
+    n2 = p.c1b * big_q
+    return n0, n1, n2, p.c0a + p.c1a, p.c0b + p.c1b
+
+
+def _quadratic_roots(xp, a, b, c):
+    """Both real roots of ``a u^2 + b u + c = 0`` (0 where there is none), any namespace.
+
+    The stable form ``q = -(b + sign(b) sqrt(b^2 - 4 a c)) / 2``, roots ``q / a``
+    and ``c / q``, also gives the root of the linear case ``a = 0``; no
+    division by zero (a candidate 0 is harmless: 0 is a candidate anyway).
     """
-    if model is None:
-        model = SpencerBoucWen()
-    if not isinstance(model, SpencerBoucWen):
-        raise TypeError(f"model must be a SpencerBoucWen, got {type(model).__name__}")
-    inputs = ("v_rel", "i")
-
-    def updfcn(t, x, u, params):
-        u = check_block_signals(name, inputs, u, t)
-        return model._derivatives(x, u[0], u[1])
-
-    def outfcn(t, x, u, params):
-        u = check_block_signals(name, inputs, u, t)
-        xp = namespace(x, u)
-        return xp.stack([model._force(x, u[0])])
-
-    return make_block(updfcn, outfcn, inputs=inputs, outputs=["F_MR"],
-                      states=model.state_names, name=name,
-                      feedthrough={"F_MR": ("v_rel",)},
-                      rebuild=lambda new: bouc_wen_damper(model, new),
-                      key=("bouc_wen", model.parameters, model.i_max))
+    disc = b * b - 4.0 * a * c
+    real_roots = disc >= 0
+    root = xp.sqrt(xp.where(real_roots, disc, 0.0))
+    q = -0.5 * (b + xp.where(b >= 0, root, -root))
+    q_ok = real_roots & (q != 0)
+    a_ok = q_ok & (a != 0)
+    first = xp.where(a_ok, q / xp.where(a_ok, a, 1.0), 0.0)
+    second = xp.where(q_ok, c / xp.where(q_ok, q, 1.0), 0.0)
+    return first, second

@@ -26,14 +26,17 @@ consistent with the resulting acceleration, in a fraction of ``tau``; the
 solver has to resolve that, which costs a few extra steps per switch. The
 results converge as ``tau`` (and ``a_eps``) are refined; the tests measure
 it.
+
+:class:`BranchedDamper` joins a two-branch model and its branch mechanism
+into one :class:`~mrcontrol.damper.DamperModel` with the state ``z``; the
+damper and inverse blocks of a Choi model are built from it.
 """
 
 from .._blocks import namespace
-from .._checks import at_most, positive, real
-from ..params import QuarterCarParams
-from .choi import ChoiPolynomialDamper
+from .._checks import positive
+from .model import DamperModel
 
-__all__ = ["AccelerationBranch", "loop_branch"]
+__all__ = ["AccelerationBranch", "BranchedDamper"]
 
 
 class AccelerationBranch:
@@ -87,44 +90,102 @@ class AccelerationBranch:
         return 0.5 * (1.0 - xp.tanh(self.acceleration(z, velocity) / self.a_eps))
 
 
-def loop_branch(model=None, params=None, *, tau=1e-3, margin=2.0):
-    """Branch mechanism for a Choi damper inside a closed loop, free of relay chatter.
+class BranchedDamper(DamperModel):
+    """A two-branch damper model with its branch mechanism, as a :class:`DamperModel`.
 
-    At zero piston velocity the two curves of the Choi model are apart by
-    ``dF = F_upper(0, i_max) - F_lower(0, i_max)`` (about 4.1 kN at 2 A).
-    The branch follows the sign of the piston acceleration, and the force
-    drives that acceleration back with ``a_rel = -F (1/m_s + 1/m_us)``: a
-    positive feedback whose gain through the smooth branch weight is
-    ``dF (1/m_s + 1/m_us) / (2 a_eps)``. Above 1 the damper acts as a
-    relay and chatters at rest (kN force swings, and solver steps of
-    microseconds). This returns an :class:`AccelerationBranch` whose blend
-    scale ``a_eps`` makes that gain ``1 / margin``.
-
-    Trade-off: the hysteresis is resolved for piston accelerations well above
-    ``a_eps`` (about 115 m/s^2 for the paper's car, a fraction of what a road
-    step produces); at smaller accelerations the damper follows the mean of
-    its two curves.
+    The model's state is the filter state ``z`` of the branch mechanism; its
+    force is the two curves blended with the branch weight,
+    ``F = model.branch_force_xp(v, i, branch.upper_weight(z, v))``, and its
+    inverse (where the model offers ``branch_current_xp``) the current for a
+    force on that blend. :meth:`ChoiPolynomialDamper.with_branch
+    <mrcontrol.damper.ChoiPolynomialDamper.with_branch>` returns one.
 
     Parameters
     ----------
-    model : ChoiPolynomialDamper, optional
-        The damper model; default Choi, corrected coefficients.
-    params : QuarterCarParams, optional
-        Plant parameters (the body and wheel masses).
-    tau : float, optional
-        Time constant of the acceleration filter (s), default 1 ms.
-    margin : float, optional
-        Gain margin of the branch feedback, >= 1; default 2.
+    model : ChoiPolynomialDamper or two-branch model
+        An object with ``i_max``, ``branch_force_xp(velocity, current,
+        weight)`` (the force at an upper-curve weight in [0, 1], any array
+        namespace) and optionally ``branch_current_xp(force, velocity,
+        weight)`` (its inverse, within [0, i_max]). A ``BranchedDamper``
+        gives its own two-branch model.
+    branch : AccelerationBranch, optional
+        Default ``AccelerationBranch()`` (tau = 1 ms, a_eps = 0.1 m/s^2).
 
-    Returns
-    -------
-    AccelerationBranch
+    Examples
+    --------
+    >>> from mrcontrol.damper import AccelerationBranch, BranchedDamper, ChoiPolynomialDamper
+    >>> choi = ChoiPolynomialDamper()
+    >>> d = BranchedDamper(choi, AccelerationBranch(a_eps=1.0))
+    >>> d.state_names
+    ('z',)
+    >>> # z = v: no estimated acceleration, the mean of the two curves
+    >>> f = d.state_force([0.1], 0.1, 1.0)
+    >>> bool(abs(f - choi.force(0.1, 1.0, 0.5)) < 1e-9)
+    True
     """
-    model = ChoiPolynomialDamper() if model is None else model
-    if not isinstance(model, ChoiPolynomialDamper):
-        raise TypeError(f"model must be a ChoiPolynomialDamper, got {type(model).__name__}")
-    p = QuarterCarParams.coerce(params)
-    margin = at_most(real(margin, "margin", low=1.0), 1e6, "margin")
-    gap = float(model.force(0.0, model.i_max, "upper") - model.force(0.0, model.i_max, "lower"))
-    a_eps = margin * abs(gap) * (1.0 / p.m_s + 1.0 / p.m_us) / 2.0
-    return AccelerationBranch(tau=tau, a_eps=max(a_eps, 1e-3))
+
+    force_reads_current = True
+    state_reads_current = False
+
+    def __init__(self, model, branch=None):
+        if isinstance(model, BranchedDamper):
+            model = model.model
+        if not callable(getattr(model, "branch_force_xp", None)):
+            raise TypeError("model must be a two-branch damper model (a ChoiPolynomialDamper "
+                            "or an object with branch_force_xp), got "
+                            f"{type(model).__name__}")
+        if branch is None:
+            branch = AccelerationBranch()
+        if not isinstance(branch, AccelerationBranch):
+            raise TypeError(f"branch must be an AccelerationBranch, got {type(branch).__name__}")
+        positive(getattr(model, "i_max", None), "model.i_max")
+        self.model = model
+        self.branch = branch
+        self.state_names = branch.state_names
+
+    def __repr__(self):
+        return f"BranchedDamper({self.model!r}, {self.branch!r})"
+
+    def with_branch(self, branch=None):
+        """The same two-branch model with another branch mechanism.
+
+        Parameters
+        ----------
+        branch : AccelerationBranch, optional
+            The new mechanism; ``None`` (default) keeps this one.
+
+        Returns
+        -------
+        BranchedDamper
+        """
+        return self if branch is None else BranchedDamper(self.model, branch)
+
+    @property
+    def i_max(self):
+        """Largest current in A, the two-branch model's."""
+        return self.model.i_max
+
+    @property
+    def has_inverse(self):
+        """True if the two-branch model offers ``branch_current_xp``."""
+        return callable(getattr(self.model, "branch_current_xp", None))
+
+    @property
+    def cache_key(self):
+        """The two-branch model's key and the branch constants (``None`` without a key)."""
+        inner = getattr(self.model, "cache_key", None)
+        return None if inner is None else (inner, "branch", self.branch.tau, self.branch.a_eps)
+
+    def derivative_xp(self, state, velocity, current):
+        """Branch filter ``z' = (v - z) / tau`` (array level)."""
+        return namespace(state, velocity).stack([self.branch.derivative(state[0], velocity)])
+
+    def force_xp(self, state, velocity, current):
+        """The two curves blended by the branch weight (array level)."""
+        weight = self.branch.upper_weight(state[0], velocity)
+        return self.model.branch_force_xp(velocity, current, weight)
+
+    def current_xp(self, force, velocity, state):
+        """Current for a force on the blended curve (array level)."""
+        weight = self.branch.upper_weight(state[0], velocity)
+        return self.model.branch_current_xp(force, velocity, weight)

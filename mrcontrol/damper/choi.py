@@ -15,6 +15,8 @@ import numpy as np
 
 from .._blocks import namespace
 from .._checks import at_most, choice, positive, real, real_array
+from ..params import QuarterCarParams
+from .branch import AccelerationBranch, BranchedDamper
 from .coefficients import (  # noqa: F401  (_poly_mm, _to_mm: private helpers tested here)
     DEFAULT_COEFFICIENT_SET,
     FIT_VELOCITY,
@@ -26,8 +28,9 @@ from .coefficients import (  # noqa: F401  (_poly_mm, _to_mm: private helpers te
     _to_mm,
     choi_coefficients,
 )
+from .model import DamperModel
 
-__all__ = ["EXTRAPOLATION_POLICIES", "ChoiPolynomialDamper"]
+__all__ = ["EXTRAPOLATION_POLICIES", "ChoiPolynomialDamper", "loop_branch"]
 
 #: Policies accepted by ``ChoiPolynomialDamper(extrapolation=...)``.
 EXTRAPOLATION_POLICIES = ("viscous", "hold", "polynomial")
@@ -35,7 +38,7 @@ EXTRAPOLATION_POLICIES = ("viscous", "hold", "polynomial")
 _BRANCHES = {"lower": 0.0, "positive": 0.0, "upper": 1.0, "negative": 1.0}
 
 
-class ChoiPolynomialDamper:
+class ChoiPolynomialDamper(DamperModel):
     """Choi polynomial MR damper with inverse and an out-of-range policy.
 
     Parameters
@@ -78,6 +81,15 @@ class ChoiPolynomialDamper:
     weight form is what the blocks use. At fixed velocity and branch the
     force is affine in the current, ``F = B(v) + I C(v)``; the inverse uses
     that.
+
+    As a :class:`~mrcontrol.damper.DamperModel` the model has one state,
+    ``z``, the filter of its branch mechanism: ``with_branch(branch)`` gives
+    the model with a chosen :class:`~mrcontrol.damper.AccelerationBranch`
+    (a :class:`~mrcontrol.damper.BranchedDamper`); the protocol functions of
+    the model itself use the default ``AccelerationBranch()``. The two-branch
+    functions ``branch_force_xp(velocity, current, weight)`` and
+    ``branch_current_xp(force, velocity, weight)`` are the array-level
+    :meth:`force` and :meth:`current_for_force` at an upper-curve weight.
 
     Examples
     --------
@@ -164,6 +176,52 @@ class ChoiPolynomialDamper:
         # the rounding of B + I C at kN forces).
         clipped = xp.abs(achieved - f) > 1e-6 + 1e-12 * xp.abs(f)
         return current, clipped
+
+    # -- the damper-model protocol (array level, any namespace) -----------
+    state_names = AccelerationBranch.state_names
+    state_reads_current = False
+
+    @property
+    def cache_key(self):
+        """Everything the force computes with (see :class:`DamperModel`)."""
+        return ("choi", self.coefficients, self.i_max, self.v_fit, self.extrapolation,
+                self.beyond_slope)
+
+    def with_branch(self, branch=None):
+        """This model with a branch mechanism, as a :class:`DamperModel`.
+
+        Parameters
+        ----------
+        branch : AccelerationBranch, optional
+            Default ``AccelerationBranch()``; in a closed loop
+            :func:`loop_branch` (no relay chatter at rest).
+
+        Returns
+        -------
+        BranchedDamper
+            State ``z``; its force blends the two curves by the branch weight.
+        """
+        return BranchedDamper(self, branch)
+
+    def branch_force_xp(self, velocity, current, weight):
+        """Force at an upper-curve weight in [0, 1] (array level, no validation)."""
+        return self._force(velocity, current, weight)
+
+    def branch_current_xp(self, force, velocity, weight):
+        """Current in [0, i_max] for a force at an upper-curve weight (array level)."""
+        return self._current(force, velocity, weight, self.i_max)[0]
+
+    def derivative_xp(self, state, velocity, current):
+        """Branch filter of the default branch mechanism (array level)."""
+        return BranchedDamper(self).derivative_xp(state, velocity, current)
+
+    def force_xp(self, state, velocity, current):
+        """Force on the curves blended by the default branch mechanism (array level)."""
+        return BranchedDamper(self).force_xp(state, velocity, current)
+
+    def current_xp(self, force, velocity, state):
+        """Inverse on the curves blended by the default branch mechanism (array level)."""
+        return BranchedDamper(self).current_xp(force, velocity, state)
 
     # -- public API -------------------------------------------------------
     def force(self, velocity, current, branch="lower"):
@@ -308,3 +366,50 @@ def _branch_weight(branch):
     if np.any(w < 0) or np.any(w > 1):
         raise ValueError(f"branch weight must be within [0, 1], got {branch!r}")
     return w
+
+
+def loop_branch(model=None, params=None, *, tau=1e-3, margin=2.0):
+    """Branch mechanism for a Choi damper inside a closed loop, free of relay chatter.
+
+    At zero piston velocity the two curves of the Choi model are apart by
+    ``dF = F_upper(0, i_max) - F_lower(0, i_max)`` (about 4.1 kN at 2 A).
+    The branch follows the sign of the piston acceleration, and the force
+    drives that acceleration back with ``a_rel = -F (1/m_s + 1/m_us)``: a
+    positive feedback whose gain through the smooth branch weight is
+    ``dF (1/m_s + 1/m_us) / (2 a_eps)``. Above 1 the damper acts as a
+    relay and chatters at rest (kN force swings, and solver steps of
+    microseconds). This returns an :class:`AccelerationBranch` whose blend
+    scale ``a_eps`` makes that gain ``1 / margin``.
+
+    Trade-off: the hysteresis is resolved for piston accelerations well above
+    ``a_eps`` (about 115 m/s^2 for the paper's car, a fraction of what a road
+    step produces); at smaller accelerations the damper follows the mean of
+    its two curves.
+
+    Parameters
+    ----------
+    model : ChoiPolynomialDamper, BranchedDamper or two-branch model, optional
+        The damper model (an object with ``i_max`` and ``branch_force_xp``,
+        see :class:`BranchedDamper`); default Choi, corrected coefficients.
+    params : QuarterCarParams, optional
+        Plant parameters (the body and wheel masses).
+    tau : float, optional
+        Time constant of the acceleration filter (s), default 1 ms.
+    margin : float, optional
+        Gain margin of the branch feedback, >= 1; default 2.
+
+    Returns
+    -------
+    AccelerationBranch
+    """
+    model = ChoiPolynomialDamper() if model is None else model
+    model = BranchedDamper(model).model         # a two-branch model, or a TypeError
+    p = QuarterCarParams.coerce(params)
+    margin = at_most(real(margin, "margin", low=1.0), 1e6, "margin")
+    v, i = np.asarray(0.0), np.asarray(float(model.i_max))
+    with np.errstate(all="ignore"):
+        gap = float(model.branch_force_xp(v, i, 1.0) - model.branch_force_xp(v, i, 0.0))
+    if not np.isfinite(gap):
+        raise ValueError(f"model: the branch gap at rest is not finite ({gap!r})")
+    a_eps = margin * abs(gap) * (1.0 / p.m_s + 1.0 / p.m_us) / 2.0
+    return AccelerationBranch(tau=tau, a_eps=max(a_eps, 1e-3))

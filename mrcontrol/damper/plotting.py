@@ -136,35 +136,52 @@ def plot_hysteresis(model, amplitude=0.005, frequency=5.0, currents=(0.0, 0.5, 1
     currents : sequence of float, optional
         Currents in A, one loop each.
     axes : pair of matplotlib Axes, optional
-        Where to draw; default a new figure with two axes.
+        Where to draw; default a new figure with two axes, constrained
+        layout and the legend right of them.
     **kwargs
         Passed to :func:`hysteresis_loop`.
 
     Returns
     -------
-    fig : matplotlib.figure.Figure
-    axes : tuple of two matplotlib Axes
-        Force vs displacement (mm) and force vs velocity (mm/s), force in N.
+    control.ControlPlot
+        ``axes`` of shape ``(1, 2)``: force (N) against displacement (mm)
+        and against velocity (mm/s); ``lines[0, k]`` the list of loops of
+        axes ``k``, one per current; ``figure`` and ``legend``. (Earlier
+        versions returned ``(figure, axes)``: ``fig, axes =
+        plot_hysteresis(...)`` becomes ``cplt = plot_hysteresis(...)``,
+        ``cplt.figure``, ``cplt.axes[0]``.)
     """
     import matplotlib.pyplot as plt
+    from matplotlib.axes import Axes
 
     _block_and_solver(model)                 # the model is checked before any figure
     currents = [real(c, "currents") for c in sequence(currents, "currents")]
-    if axes is None:
-        fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    made_here = axes is None
+    if made_here:
+        fig, axes = plt.subplots(1, 2, figsize=(11, 4), layout="constrained", squeeze=False)
     else:
-        fig = axes[0].figure
-    ax_x, ax_v = axes
+        axes = np.array(sequence(axes, "axes"), dtype=object).reshape(1, -1)
+        if axes.size != 2 or not all(isinstance(ax, Axes) for ax in axes.flat):
+            raise TypeError(f"axes must be a pair of matplotlib Axes, got {axes!r}")
+        fig = axes[0, 0].figure
+    ax_x, ax_v = axes[0]
+    lines = np.empty((1, 2), dtype=object)
+    lines[0, 0], lines[0, 1] = [], []
     for current in currents:
         loop = hysteresis_loop(model, amplitude, frequency, current, **kwargs)
         label = f"{current:g} A"
-        ax_x.plot(1e3 * loop.displacement, loop.force, label=label)
-        ax_v.plot(1e3 * loop.velocity, loop.force, label=label)
+        lines[0, 0] += ax_x.plot(1e3 * loop.displacement, loop.force, label=label)
+        lines[0, 1] += ax_v.plot(1e3 * loop.velocity, loop.force, label=label)
     ax_x.set_xlabel("displacement (mm)")
     ax_v.set_xlabel("velocity (mm/s)")
-    for ax in axes:
+    for ax in axes.flat:
         ax.set_ylabel("damper force F_MR (N)")
         ax.grid(True)
-    ax_v.legend(title="current")
+    handles, labels = ax_v.get_legend_handles_labels()
+    if made_here:
+        legend = fig.legend(handles, labels, title="current", loc="outside right upper")
+    else:
+        legend = ax_v.legend(handles, labels, title="current", loc="upper left",
+                             bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
     fig.suptitle(f"{type(model).__name__}: {frequency:g} Hz, +/-{1e3 * amplitude:g} mm")
-    return fig, tuple(axes)
+    return ct.ControlPlot(lines, axes, fig, legend=legend)

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .core import make_functions, rk4_interval
+from .core import make_functions, rk4_step
 
 __all__ = ["Problem", "ENGINES", "available_engines", "run_numpy", "run_jax", "jax_function"]
 
@@ -51,6 +51,9 @@ class Problem:
         System outputs to record.
     return_x : bool
         Also record the states.
+    sample_flags : numpy.ndarray of bool, shape (n_intervals, m, n_sampled)
+        Sub-steps that end on a sample instant of each sampled leaf
+        (:func:`mrcontrol.engine.core.sample_flags`).
     """
 
     graph: object
@@ -61,6 +64,11 @@ class Problem:
     sample_inputs: np.ndarray
     rows: tuple
     return_x: bool = False
+    sample_flags: np.ndarray = None
+
+    def __post_init__(self):
+        if self.sample_flags is None:
+            self.sample_flags = np.zeros(self.grid.shape + (0,), dtype=bool)
 
     @property
     def size(self):
@@ -76,27 +84,29 @@ def run_numpy(problem):
     outputs : numpy.ndarray, shape (n_rows, N, n_samples)
     states : numpy.ndarray, shape (n_states, N, n_samples), or None
     """
-    derivative, outputs = make_functions(problem.graph, np)
-    grid, rows = problem.grid, problem.rows
+    derivative, outputs, sample = make_functions(problem.graph, np)
+    grid, rows, params, flags = problem.grid, problem.rows, problem.params, problem.sample_flags
     x = np.array(problem.x0, dtype=float)
     n_samples = grid.time.size
     y = np.empty((len(rows), problem.size, n_samples))
     xs = np.empty((x.shape[0], problem.size, n_samples)) if problem.return_x else None
-
-    def loop(body, x, sequences):
-        for t0, h, stage in zip(*sequences):
-            if h > 0:
-                x = body(x, (float(t0), float(h), stage))
-        return x
-
-    y[:, :, 0] = outputs(0.0, x, list(problem.sample_inputs[0]), problem.params, rows)
+    u = list(problem.sample_inputs[0])
+    held = sample(0.0, x, u, params)
+    y[:, :, 0] = outputs(0.0, x, u, params, rows, held)
     if xs is not None:
         xs[:, :, 0] = x
     for s in range(n_samples - 1):
-        x = rk4_interval(derivative, x, grid.starts[s], grid.steps[s],
-                         problem.stage_inputs[s], problem.params, loop)
+        for j in range(grid.shape[1]):
+            h = float(grid.steps[s, j])
+            if h <= 0:
+                continue
+            stage = problem.stage_inputs[s, j]
+            x = rk4_step(derivative, x, float(grid.starts[s, j]), h, stage, params, held)
+            if flags[s, j].any():
+                fresh = sample(float(grid.ends[s, j]), x, list(stage[2]), params)
+                held = tuple(f if flag else old for f, old, flag in zip(fresh, held, flags[s, j]))
         y[:, :, s + 1] = outputs(float(grid.time[s + 1]), x,
-                                 list(problem.sample_inputs[s + 1]), problem.params, rows)
+                                 list(problem.sample_inputs[s + 1]), params, rows, held)
         if xs is not None:
             xs[:, :, s + 1] = x
     return y, xs
@@ -108,67 +118,97 @@ _COMPILED = {}
 # jax_function); below it, one stacked array, whose loop has less overhead.
 ROWS_FROM = 32
 
+#: RK4 as a loop over its four stages: stage ``s`` evaluates the right-hand
+#: side at ``x + A[s] h k_prev`` and time ``t0 + A[s] h`` with the stage
+#: inputs ``STAGE_INPUT[s]`` (start, middle, end), and the step adds
+#: ``h * sum(B[s] k_s)``.
+_RK4_A = (0.0, 0.5, 0.5, 1.0)
+_RK4_B = (1 / 6, 1 / 3, 1 / 3, 1 / 6)
+_RK4_STAGE_INPUT = (0, 1, 1, 2)
+
 
 def jax_function(graph, rows, return_x, layout="rows"):
     """The (uncompiled) JAX function of a graph: ``run(x0, params, grid arrays, inputs)``.
 
-    ``run(x0, params, time, starts, steps, stage_inputs, sample_inputs)``
-    returns ``(outputs, states)`` with outputs of shape
+    ``run(x0, params, time, starts, steps, ends, flags, stage_inputs,
+    sample_inputs)`` returns ``(outputs, states)`` with outputs of shape
     ``(n_samples, n_rows, N)`` (states ``None`` unless ``return_x``).
 
+    Each RK4 step is a ``lax.scan`` over its four stages, so the right-hand
+    side is traced and compiled once, not four times (half the compile time),
+    and each stage's derivative is a loop-carried value: XLA on CPU compiles
+    every derivative row as its own fused loop, which recomputes the
+    intermediates the rows share (the damper force, the controller), and
+    unrolled stages make each row recompute the earlier stages' as well
+    (measured 1.6-2x slower at N = 1,000).
+
     With ``layout="rows"`` the state is carried as a tuple of ``(N,)`` rows,
-    not one ``(n, N)`` array: XLA then fuses each stage into one multi-output
-    loop that computes what the rows share (the damper force, say) once per
-    scenario, where a stacked state makes it recompute that for every row
-    (measured 3-4x slower at N = 1,000). For a few scenarios the stacked
-    layout's loop has less overhead (2-3x faster at N = 1).
+    not one ``(n, N)`` array, which XLA fuses better for many scenarios; for
+    a few scenarios the stacked layout's loop has less overhead.
+
+    Sampled leaves (:func:`mrcontrol.sampled`) keep their held outputs in the
+    loop carry; a sub-step whose ``flags`` are set renews them
+    (``lax.cond``, so the held blocks run only at their sample instants).
     """
     import jax
     import jax.numpy as jnp
 
-    derivative, outputs = make_functions(graph, jnp)
+    derivative, outputs, sample = make_functions(graph, jnp)
     n = graph.nstates
+    tree_map = jax.tree_util.tree_map
+    coef_a, coef_b = jnp.asarray(_RK4_A), jnp.asarray(_RK4_B)
+    stage_input = jnp.asarray(_RK4_STAGE_INPUT)
 
-    def split(x):
+    def stack(x):
         if layout != "rows":
             return x
-        return tuple(x[k] for k in range(n))
+        return jnp.stack(x) if n else jnp.zeros((0, x[0].shape[0] if x else 1))
 
-    def derivative_rows(t, rows, u, params):
-        if layout != "rows":
-            return derivative(t, rows, u, params)
-        return split(derivative(t, jnp.stack(rows), u, params))
+    def split(x):
+        return x if layout != "rows" else tuple(x[k] for k in range(n))
 
-    def rk4(rows, item, params):
-        if layout != "rows":
-            return rk4_interval(derivative, rows, [item[0]], [item[1]], [item[2]], params,
-                                lambda body, x, seq: body(x, (seq[0][0], seq[1][0],
-                                                              seq[2][0])))
-        t0, h, stage = item
-        u0, um, u1 = ([r for r in stage[k]] for k in range(3))
-        k1 = derivative_rows(t0, rows, u0, params)
-        k2 = derivative_rows(t0 + h / 2, tuple(x + (h / 2) * k for x, k in zip(rows, k1)),
-                             um, params)
-        k3 = derivative_rows(t0 + h / 2, tuple(x + (h / 2) * k for x, k in zip(rows, k2)),
-                             um, params)
-        k4 = derivative_rows(t0 + h, tuple(x + h * k for x, k in zip(rows, k3)), u1, params)
-        return tuple(x + (h / 6) * (a + 2 * b + 2 * c + d)
-                     for x, a, b, c, d in zip(rows, k1, k2, k3, k4))
+    def rk4(x, t0, h, stage, params, held):
+        def body(carry, s):
+            acc, k_prev = carry
+            x_stage = tree_map(lambda a, k: a + (coef_a[s] * h) * k, x, k_prev)
+            k = split(derivative(t0 + coef_a[s] * h, stack(x_stage),
+                                 list(stage[stage_input[s]]), params, held))
+            return (tree_map(lambda a, q: a + coef_b[s] * q, acc, k), k), None
 
-    def run(x0, params, time, starts, steps, stage_inputs, sample_inputs):
-        y0 = outputs(time[0], x0, list(sample_inputs[0]), params, rows)
+        zero = tree_map(jnp.zeros_like, x)
+        (acc, _), _ = jax.lax.scan(body, (zero, zero), jnp.arange(4))
+        return tree_map(lambda a, q: a + h * q, x, acc)
 
-        def interval(x, item):
-            t_sample, t_starts, h, stage, sample = item
-            x = jax.lax.scan(lambda r, it: (rk4(r, it, params), None), x,
-                             (t_starts, h, stage))[0]
-            stacked = x if layout != "rows" else (
-                jnp.stack(x) if n else jnp.zeros((0, x0.shape[1])))
-            y = outputs(t_sample, stacked, list(sample), params, rows)
-            return x, ((y, stacked) if return_x else (y, None))
+    def step(carry, item, params):
+        x, held = carry
+        t0, h, t_end, flag, stage = item
+        x = rk4(x, t0, h, stage, params, held)
+        if held:
+            def renew(x, held):
+                fresh = sample(t_end, stack(x), list(stage[2]), params)
+                return tuple(jnp.where(flag[j], f, old)
+                             for j, (f, old) in enumerate(zip(fresh, held)))
+
+            held = jax.lax.cond(jnp.any(flag), renew, lambda x, held: held, x, held)
+        return (x, held), None
+
+    def run(x0, params, time, starts, steps, ends, flags, stage_inputs, sample_inputs):
+        u0 = list(sample_inputs[0])
+        held0 = sample(time[0], x0, u0, params)
+        y0 = outputs(time[0], x0, u0, params, rows, held0)
+
+        def interval(carry, item):
+            t_sample, t_starts, h, t_ends, flag, stage, sample_u = item
+            carry = jax.lax.scan(lambda c, it: step(c, it, params), carry,
+                                 (t_starts, h, t_ends, flag, stage))[0]
+            x, held = carry
+            stacked = stack(x)
+            y = outputs(t_sample, stacked, list(sample_u), params, rows, held)
+            return carry, ((y, stacked) if return_x else (y, None))
 
         _, (ys, xs) = jax.lax.scan(
-            interval, split(x0), (time[1:], starts, steps, stage_inputs, sample_inputs[1:]))
+            interval, (split(x0), held0),
+            (time[1:], starts, steps, ends, flags, stage_inputs, sample_inputs[1:]))
         ys = jnp.concatenate([y0[None], ys], axis=0)
         if return_x:
             xs = jnp.concatenate([x0[None], xs], axis=0)
@@ -196,9 +236,12 @@ def jax_arguments(problem):
     # arguments (a new value reuses the compiled code) and scalars stay cheap.
     params = {k: jnp.asarray(v, dtype=jnp.float64) for k, v in problem.params.items()}
     grid = problem.grid
-    arrays = (grid.time, grid.starts, grid.steps, problem.stage_inputs, problem.sample_inputs)
+    arrays = (grid.time, grid.starts, grid.steps, grid.ends)
     return (jnp.asarray(problem.x0, dtype=jnp.float64), params,
-            *(jnp.asarray(a, dtype=jnp.float64) for a in arrays))
+            *(jnp.asarray(a, dtype=jnp.float64) for a in arrays),
+            jnp.asarray(problem.sample_flags, dtype=bool),
+            jnp.asarray(problem.stage_inputs, dtype=jnp.float64),
+            jnp.asarray(problem.sample_inputs, dtype=jnp.float64))
 
 
 def run_jax(problem):

@@ -13,7 +13,9 @@ samples every ``dt``, ``dt / step`` steps between samples, each step cut
 where a road (or fault) breakpoint falls inside it, so that no jump is ever
 integrated across; the sub-steps of an output interval are padded to the
 same count with zero-length steps (which change nothing), so the compiled
-loop has fixed shapes. :func:`rk4_interval` integrates one output interval.
+loop has fixed shapes. :func:`rk4_step` is one step; :func:`sample_flags` marks the sub-steps that
+end on a sample instant of a sampled block (its held outputs are renewed
+there).
 """
 
 from __future__ import annotations
@@ -22,17 +24,21 @@ import math
 
 import numpy as np
 
-__all__ = ["make_functions", "TimeGrid", "rk4_interval"]
+__all__ = ["make_functions", "TimeGrid", "rk4_step", "sample_flags", "sample_instants"]
 
 
-def make_functions(graph, xp, barrier=None):
-    """``(derivative, outputs)`` of a system graph for the namespace ``xp``.
+def make_functions(graph, xp):
+    """``(derivative, outputs, sample)`` of a system graph for the namespace ``xp``.
 
-    ``barrier``, if given, is applied to every block's outputs (the JAX
-    engine passes ``jax.lax.optimization_barrier``, see its module notes).
+    ``derivative(t, x, u, params, held=())`` and ``outputs(t, x, u, params,
+    rows, held=())`` take the held outputs of the graph's sampled leaves
+    (:attr:`SystemGraph.sampled`) in place of calling their output functions;
+    ``sample(t, x, u, params)`` computes those outputs afresh (a tuple of
+    ``(n_outputs, N)`` arrays, one per sampled leaf).
     """
     leaves, schedule, leaf_inputs = graph.leaves, graph.schedule, graph.leaf_inputs
     stateful = [b for b, leaf in enumerate(leaves) if leaf.updfcn is not None]
+    sampled = {b: j for j, b in enumerate(graph.sampled)}
 
     def combine(terms, y, u, zero):
         total = None
@@ -51,52 +57,62 @@ def make_functions(graph, xp, barrier=None):
         shape = zero.shape
         return xp.stack([r if r.shape == shape else xp.broadcast_to(r, shape) for r in rows])
 
-    def signals(t, x, u, params):
+    def signals(t, x, u, params, held=(), fresh=None):
         zero = xp.zeros(x.shape[1:])
         y = [[None] * len(leaf.depends) for leaf in leaves]
         for b, taken in schedule:
             leaf = leaves[b]
-            out = leaf.outfcn(t, x[leaf.states], block_inputs(b, y, u, zero), params)
-            if barrier is not None:
-                out = barrier(out)
+            if held and b in sampled:
+                out = held[sampled[b]]
+            else:
+                out = leaf.outfcn(t, x[leaf.states], block_inputs(b, y, u, zero), params)
+                if fresh is not None and b in sampled:
+                    fresh[b] = out
             for k in taken:
                 value = out[k]
                 y[b][k] = value if value.shape == zero.shape else \
                     xp.broadcast_to(value, zero.shape)
         return y, zero
 
-    def derivative(t, x, u, params):
-        y, zero = signals(t, x, u, params)
+    def derivative(t, x, u, params, held=()):
+        y, zero = signals(t, x, u, params, held)
         parts = [xp.reshape(leaves[b].updfcn(t, x[leaves[b].states],
                                              block_inputs(b, y, u, zero), params),
                             (leaves[b].block.nstates, zero.shape[0]))
                  for b in stateful]
         return xp.concatenate(parts, axis=0) if parts else 0.0 * x
 
-    def outputs(t, x, u, params, rows):
-        y, zero = signals(t, x, u, params)
+    def outputs(t, x, u, params, rows, held=()):
+        y, zero = signals(t, x, u, params, held)
         return xp.stack([xp.broadcast_to(combine(graph.outputs[r], y, u, zero), zero.shape)
                          for r in rows])
 
-    return derivative, outputs
+    def sample(t, x, u, params):
+        fresh = {}
+        signals(t, x, u, params, (), fresh)
+        held = []
+        for b in graph.sampled:
+            out = fresh[b]
+            out = out[:, None] if out.ndim == 1 else out
+            held.append(xp.broadcast_to(out, (leaves[b].block.noutputs,) + x.shape[1:]))
+        return tuple(held)
+
+    return derivative, outputs, sample
 
 
-def rk4_interval(derivative, x, times, steps, stage_inputs, params, loop):
-    """Integrate one output interval: ``loop(body, x, sequences)`` runs the sub-steps.
+def rk4_step(derivative, x, t0, h, stage, params, held=()):
+    """One classical Runge-Kutta step from ``t0`` of length ``h``.
 
-    ``stage_inputs`` has shape ``(m, 3, n_inputs, R)``: per sub-step, the
-    external inputs at its start (right limit), middle and end (left limit).
+    ``stage`` has shape ``(3, n_inputs, R)``: the external inputs at the
+    step's start (right limit), middle and end (left limit); ``held`` the
+    held outputs of sampled leaves (constant over the step).
     """
-    def body(x, item):
-        t0, h, stage = item
-        u0, um, u1 = ([row for row in stage[k]] for k in range(3))
-        k1 = derivative(t0, x, u0, params)
-        k2 = derivative(t0 + h / 2, x + (h / 2) * k1, um, params)
-        k3 = derivative(t0 + h / 2, x + (h / 2) * k2, um, params)
-        k4 = derivative(t0 + h, x + h * k3, u1, params)
-        return x + (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4)
-
-    return loop(body, x, (times, steps, stage_inputs))
+    u0, um, u1 = ([row for row in stage[k]] for k in range(3))
+    k1 = derivative(t0, x, u0, params, held)
+    k2 = derivative(t0 + h / 2, x + (h / 2) * k1, um, params, held)
+    k3 = derivative(t0 + h / 2, x + (h / 2) * k2, um, params, held)
+    k4 = derivative(t0 + h, x + h * k3, u1, params, held)
+    return x + (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4)
 
 
 class TimeGrid:
@@ -159,3 +175,36 @@ class TimeGrid:
         """Times of the stage inputs, shape ``(n_intervals, m, 3)``: start, middle, end."""
         return np.stack([self.starts, self.starts + self.steps / 2,
                          np.nextafter(self.ends, -np.inf)], axis=-1)
+
+
+def sample_flags(grid, periods):
+    """Which sub-steps end on a sample instant, per sampled block.
+
+    Parameters
+    ----------
+    grid : TimeGrid
+        Its sub-steps must end on every instant ``k * period`` (pass the
+        instants as breakpoints).
+    periods : sequence of float
+        Sample time (s) of each sampled block.
+
+    Returns
+    -------
+    numpy.ndarray of bool, shape (n_intervals, m, len(periods))
+        ``True`` where a sub-step of non-zero length ends on ``k * period``.
+    """
+    flags = np.zeros(grid.shape + (len(periods),), dtype=bool)
+    tol = 1e-9 * float(grid.time[1] - grid.time[0])
+    for j, period in enumerate(periods):
+        k = np.round(grid.ends / period)
+        flags[..., j] = (np.abs(grid.ends - k * period) <= tol) & (grid.steps > 0) & (k > 0)
+    return flags
+
+
+def sample_instants(duration, periods):
+    """Every sample instant ``k * period`` in ``(0, duration)`` of the given periods."""
+    out = set()
+    for period in periods:
+        count = int(math.floor(duration / period + 1e-9))
+        out.update(float(k * period) for k in range(1, count + 1) if k * period < duration)
+    return out

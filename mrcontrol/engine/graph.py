@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
-from .._blocks import block_info, namespace
+from .._blocks import block_info, namespace, sample_time
 
 __all__ = ["Leaf", "SystemGraph", "system_graph", "AlgebraicLoopError"]
 
@@ -52,6 +52,9 @@ class Leaf:
     key : object
         Hashable description of the block's computation (see
         :mod:`mrcontrol._blocks`).
+    sample_time : float or None
+        Sample time (s) of a block whose outputs are held between samples
+        (:func:`mrcontrol.sampled`), ``None`` for a continuous block.
     """
 
     block: object
@@ -62,6 +65,7 @@ class Leaf:
     states: slice
     array_api: bool
     key: object
+    sample_time: float | None = None
 
 
 def _linear_functions(sys):
@@ -107,7 +111,8 @@ def _leaf(sys, name, start):
         key = (key, tuple(sorted(sys.params)), tuple(sys.input_labels),
                tuple(sys.output_labels), sys.nstates)
     return Leaf(block=sys, name=name, updfcn=updfcn, outfcn=outfcn, depends=depends,
-                states=slice(start, start + sys.nstates), array_api=array_api, key=key)
+                states=slice(start, start + sys.nstates), array_api=array_api, key=key,
+                sample_time=sample_time(sys))
 
 
 class _Flat:
@@ -215,6 +220,8 @@ class SystemGraph:
         ``(leaf, outputs taken)`` in evaluation order.
     nstates : int
         Number of states of the system.
+    sampled : tuple of int
+        Leaves whose outputs are held between samples.
     key : tuple
         Structural key: equal for systems that compute the same function.
     """
@@ -227,7 +234,9 @@ class SystemGraph:
         self.outputs = [_clean(c) for c in flat.outputs]
         self.nstates = system.nstates
         self.schedule = self._schedule()
-        self.key = (tuple(leaf.key for leaf in self.leaves),
+        self.sampled = tuple(b for b, leaf in enumerate(self.leaves)
+                             if leaf.sample_time is not None)
+        self.key = (tuple(leaf.key for leaf in self.leaves), self.sampled,
                     tuple(tuple(c) for c in self.leaf_inputs), tuple(self.outputs),
                     tuple(self.schedule))
 

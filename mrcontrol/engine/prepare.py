@@ -18,7 +18,7 @@ from .._blocks import block_info
 from .._checks import positive, real_array
 from ..roads import Road, check_road
 from .backends import ENGINES, Problem, available_engines
-from .core import TimeGrid
+from .core import TimeGrid, sample_flags, sample_instants
 from .graph import system_graph
 
 __all__ = ["MAX_RESULT_BYTES", "DEFAULT_STEP", "default_step", "choose_engine",
@@ -50,6 +50,12 @@ def choose_engine(engine, graph):
     if not isinstance(engine, str) or engine not in ENGINES:
         raise ValueError(f"engine must be one of {', '.join(map(repr, ENGINES))} or None, "
                          f"got {engine!r}")
+    if engine == "python-control" and graph.sampled:
+        names = ", ".join(repr(graph.leaves[b].name) for b in graph.sampled)
+        raise ValueError(
+            f"engine 'python-control' cannot hold the outputs of the sampled block(s) {names} "
+            "between samples (its adaptive solver has no zero-order hold); use "
+            "engine='numpy' or 'jax', or build the loop without sample_time")
     if engine not in available_engines():
         raise ValueError(f"engine {engine!r} is not installed here; install JAX "
                          "(pip install jax) or use engine='numpy'")
@@ -251,8 +257,15 @@ def prepare(system, roads, duration, *, n=None, params=None, inputs=None, x0=Non
               for road in (s if isinstance(s, list) else [s]) for b in road.breakpoints}
     breaks |= {float(b) for leaf in graph.leaves
                for b in getattr(leaf.block, "breakpoints", ())}
+    periods = [graph.leaves[b].sample_time for b in graph.sampled]
+    if periods and duration / min(periods) > 1e8:
+        raise ValueError(f"duration / sample_time = {duration / min(periods):.3g} samples "
+                         "cannot be simulated; choose a larger sample_time")
+    breaks |= sample_instants(duration, periods)
     grid = TimeGrid(duration, dt, step, [b for b in breaks if 0 < b < duration])
+    flags = sample_flags(grid, periods)
     return {"graph": graph, "engine": engine, "grid": grid, "sources": sources,
+            "sample_flags": flags,
             "params": values, "x0": state, "rows": rows, "n": count, "return_x": return_x,
             "labels": labels,
             "names": {lab: f"input {lab!r}" for lab in labels}}
@@ -307,7 +320,8 @@ def problems(spec):
         yield start, stop, Problem(
             graph=spec["graph"], grid=grid, x0=x0,
             params={k: part(v) for k, v in spec["params"].items()}, stage_inputs=stage,
-            sample_inputs=sample, rows=spec["rows"], return_x=spec["return_x"])
+            sample_inputs=sample, rows=spec["rows"], return_x=spec["return_x"],
+            sample_flags=spec["sample_flags"])
 
 
 def _stack_inputs(columns, shape):

@@ -1,5 +1,11 @@
-"""Figures: membership functions, control surface and rule table."""
+"""Figures: membership functions, control surface and rule table.
 
+Each returns a :class:`control.ControlPlot` of one axes (``lines`` and
+``axes`` of shape ``(1, 1)``), drawn in ``ax`` or in a new figure with
+constrained layout.
+"""
+
+import control
 import numpy as np
 
 from .._checks import integer
@@ -16,11 +22,21 @@ def _check(value, kind, argument):
 
 def _axes(ax, projection=None):
     import matplotlib.pyplot as plt
+    from matplotlib.axes import Axes
 
     if ax is not None:
+        if not isinstance(ax, Axes):
+            raise TypeError(f"ax must be a matplotlib Axes, got {type(ax).__name__}")
         return ax
-    fig = plt.figure()
+    fig = plt.figure(layout="constrained")
     return fig.add_subplot(111, projection=projection)
+
+
+def _plot(ax, artists):
+    """The :class:`control.ControlPlot` of one axes holding ``artists``."""
+    lines, axes = np.empty((1, 1), dtype=object), np.empty((1, 1), dtype=object)
+    lines[0, 0], axes[0, 0] = list(artists), ax
+    return control.ControlPlot(lines, axes, ax.figure)
 
 
 def plot_membership(variable, ax=None, n=801, label_terms=True):
@@ -38,7 +54,10 @@ def plot_membership(variable, ax=None, n=801, label_terms=True):
 
     Returns
     -------
-    matplotlib.axes.Axes
+    control.ControlPlot
+        ``lines[0, 0]`` one line per term (in the variable's order),
+        ``axes[0, 0]`` the axes; no legend (the terms are written on the
+        curves). (Earlier versions returned the axes.)
     """
     from .variables import LinguisticVariable
 
@@ -47,9 +66,11 @@ def plot_membership(variable, ax=None, n=801, label_terms=True):
     ax = _axes(ax)
     lo, hi = variable.universe
     x = np.union1d(np.linspace(lo, hi, n), variable.knots())
+    lines = []
     for label, mf in variable.terms.items():
         mu = mf(x)
         (line,) = ax.plot(x, mu, label=label)
+        lines.append(line)
         if label_terms:
             k = int(np.argmax(mu))
             ax.text(x[k], min(mu[k], 1.0) + 0.04, label, ha="center", va="bottom",
@@ -58,7 +79,7 @@ def plot_membership(variable, ax=None, n=801, label_terms=True):
     ax.set_ylim(0.0, 1.15)
     ax.set_xlabel(variable.name)
     ax.set_ylabel("membership")
-    return ax
+    return _plot(ax, lines)
 
 
 def plot_surface(system, kind="3d", n=61, ax=None, cmap="coolwarm", levels=15):
@@ -81,7 +102,9 @@ def plot_surface(system, kind="3d", n=61, ax=None, cmap="coolwarm", levels=15):
 
     Returns
     -------
-    matplotlib.axes.Axes
+    control.ControlPlot
+        ``lines[0, 0]`` the surface (or the filled contour set),
+        ``axes[0, 0]`` the axes. (Earlier versions returned the axes.)
 
     Raises
     ------
@@ -101,15 +124,15 @@ def plot_surface(system, kind="3d", n=61, ax=None, cmap="coolwarm", levels=15):
     z = system.evaluate(gx, gy)
     if kind == "3d":
         ax = _axes(ax, projection="3d")
-        ax.plot_surface(gx, gy, z, cmap=cmap, linewidth=0, antialiased=True)
+        artist = ax.plot_surface(gx, gy, z, cmap=cmap, linewidth=0, antialiased=True)
         ax.set_zlabel(system.outputs[0].name)
     else:
         ax = _axes(ax)
-        cs = ax.contourf(gx, gy, z, levels=levels, cmap=cmap)
-        ax.figure.colorbar(cs, ax=ax, label=system.outputs[0].name)
+        artist = ax.contourf(gx, gy, z, levels=levels, cmap=cmap)
+        ax.figure.colorbar(artist, ax=ax, label=system.outputs[0].name)
     ax.set_xlabel(system.inputs[0].name)
     ax.set_ylabel(system.inputs[1].name)
-    return ax
+    return _plot(ax, [artist])
 
 
 def plot_rule_table(system, ax=None, cmap="coolwarm"):
@@ -123,11 +146,16 @@ def plot_rule_table(system, ax=None, cmap="coolwarm"):
     system : MamdaniSystem
         Two inputs whose rules are AND combinations of one term of each.
     ax : matplotlib.axes.Axes, optional
+        Axes to draw in (default: a new figure).
     cmap : str, optional
+        Colour map of the output terms.
 
     Returns
     -------
-    matplotlib.axes.Axes
+    control.ControlPlot
+        ``lines[0, 0]`` the image of the table, ``axes[0, 0]`` the axes
+        (its ``texts`` are the cells' labels). (Earlier versions
+        returned the axes.)
     """
     from .inference import MamdaniSystem
 
@@ -139,7 +167,7 @@ def plot_rule_table(system, ax=None, cmap="coolwarm"):
     index = np.array([[np.nan if c is None else out.labels.index(c) for c in row]
                       for row in table])
     ax = _axes(ax)
-    ax.imshow(index, cmap=cmap, vmin=0, vmax=len(out.labels) - 1, aspect="auto")
+    image = ax.imshow(index, cmap=cmap, vmin=0, vmax=len(out.labels) - 1, aspect="auto")
     for i, row in enumerate(table):
         for j, c in enumerate(row):
             ax.text(j, i, "" if c is None else c, ha="center", va="center")
@@ -148,4 +176,4 @@ def plot_rule_table(system, ax=None, cmap="coolwarm"):
     ax.set_xlabel(cols.name)
     ax.set_ylabel(rows.name)
     ax.set_title(f"{out.name} rules")
-    return ax
+    return _plot(ax, [image])
