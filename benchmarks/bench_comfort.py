@@ -11,6 +11,11 @@ and a summary of the values.
 
     python benchmarks/bench_comfort.py              # the goal: n = 1000, 20 s
     python benchmarks/bench_comfort.py --n 50       # a quick check
+    python benchmarks/bench_comfort.py --sample-time 1e-3   # the ECU at 1 kHz
+
+With ``--sample-time`` the loop's controller and inverse model run as a
+sampled ECU (:func:`mrcontrol.closed_loop` ``sample_time=``, zero-order hold),
+which is not the continuous loop of the goal but the way a car runs it.
 """
 
 from __future__ import annotations
@@ -33,12 +38,16 @@ def main(argv=None):
     parser.add_argument("--road-class", default="C")
     parser.add_argument("--speed", type=float, default=20.0, help="m/s (default 20)")
     parser.add_argument("--engine", default=None, choices=["numpy", "jax"])
+    parser.add_argument("--sample-time", type=float, default=None,
+                        help="sample the controller (s), e.g. 1e-3; default continuous")
     args = parser.parse_args(argv)
     if args.n < 1:
         parser.error("--n must be >= 1")
-    loop = mrcontrol.paper_closed_loop()
+    loop = mrcontrol.paper_closed_loop(sample_time=args.sample_time)
+    ecu = "continuous" if args.sample_time is None else \
+        f"sampled at {1 / args.sample_time:g} Hz"
     print(f"{args.n} scenarios of {args.duration:g} s, ISO 8608 class {args.road_class} at "
-          f"{args.speed:g} m/s, the paper's fuzzy loop; engines available: "
+          f"{args.speed:g} m/s, the paper's fuzzy loop ({ecu}); engines available: "
           f"{', '.join(mrcontrol.available_engines())}")
 
     start = time.perf_counter()
@@ -66,6 +75,8 @@ def main(argv=None):
     verdict = "meets" if total < GOAL_S else "misses"
     goal = f"{verdict} the {GOAL_S:g} s goal" if args.n == 1000 and args.duration == 20.0 \
         else f"the {GOAL_S:g} s goal is for --n 1000 --duration 20"
+    if args.sample_time is not None:
+        goal += " (the goal's loop is the continuous one)"
     print(f"{'total':28s} {total:8.2f} s  {goal}")
     for name in METRICS:
         v = np.atleast_1d(values[name])

@@ -62,8 +62,9 @@ def _user_wired():
 def test_a_user_wired_interconnect_runs_the_same_on_every_engine():
     system = _user_wired()
     reference = _reference(system, OFF_GRID, 0.4)
+    runs = {}
     for engine in ("numpy", "jax"):
-        response = simulate(system, OFF_GRID, 0.4, engine=engine)
+        response = runs[engine] = simulate(system, OFF_GRID, 0.4, engine=engine)
         assert response.engine == engine
         # RK4 at 0.5 ms (error ~h^4) against RK45 at rtol 1e-8. Displacements
         # agree pointwise; the damper force switches branch within a fraction
@@ -72,10 +73,9 @@ def test_a_user_wired_interconnect_runs_the_same_on_every_engine():
         _close(response, reference, ["x_p", "suspension_travel"], 2e-3)
         for name in ("a_p", "F_MR"):
             assert rms(response, name) == pytest.approx(rms(reference, name), rel=5e-3)
-    numpy_run = simulate(system, OFF_GRID, 0.4, engine="numpy")
-    jax_run = simulate(system, OFF_GRID, 0.4, engine="jax")
     # The same arithmetic in two namespaces: equal to rounding.
-    np.testing.assert_allclose(numpy_run.outputs, jax_run.outputs, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(runs["numpy"].outputs, runs["jax"].outputs, rtol=1e-9,
+                               atol=1e-9)
 
 
 def test_the_engine_reads_the_schedule_from_feedthrough():

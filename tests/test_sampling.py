@@ -63,10 +63,12 @@ def test_the_held_block_runs_only_at_its_sample_instants(engine, monkeypatch):
 
 
 def test_sampled_loop_converges_to_the_continuous_one():
-    continuous = simulate(_loop(), STEP, 1.0, engine="numpy")
+    # The default engine (JAX where installed: one compilation serves every
+    # period, which is a runtime argument).
+    continuous = simulate(_loop(), STEP, 1.0)
     errors = []
     for period in (4e-3, 2e-3, 1e-3, 5e-4):
-        resp = simulate(_loop(period), STEP, 1.0, engine="numpy")
+        resp = simulate(_loop(period), STEP, 1.0)
         errors.append(max(abs(rms(resp, m) / rms(continuous, m) - 1) for m in METRICS))
     # A hold delays the command by T/2 on average: the error falls at least as
     # fast as first order in T (halving T at least halves it, within 20 %).
@@ -119,7 +121,7 @@ def test_a_sample_time_off_the_integration_grid_is_still_exact():
     # RK4 error (measured 1.6e-5), far below the effect of a 7 % longer period
     # (0.75 ms: 2.7e-3), which is what a hold renewed at the next step would be.
     loop = closed_loop(skyhook(2500.0), damper=DAMPER, sample_time=7e-4)
-    coarse = simulate(loop, STEP, 0.3, engine="numpy")
-    fine = simulate(loop, STEP, 0.3, engine="numpy", step=1e-4)
+    coarse = simulate(loop, STEP, 0.3)
+    fine = simulate(loop, STEP, 0.3, step=1e-4)
     for name in METRICS:
         assert rms(coarse, name) == pytest.approx(rms(fine, name), rel=1e-4), name

@@ -193,9 +193,7 @@ def jax_function(graph, rows, return_x, layout="rows"):
         return (x, held), None
 
     def run(x0, params, time, starts, steps, ends, flags, stage_inputs, sample_inputs):
-        u0 = list(sample_inputs[0])
-        held0 = sample(time[0], x0, u0, params)
-        y0 = outputs(time[0], x0, u0, params, rows, held0)
+        held0 = sample(time[0], x0, list(sample_inputs[0]), params)
 
         def interval(carry, item):
             t_sample, t_starts, h, t_ends, flag, stage, sample_u = item
@@ -206,12 +204,16 @@ def jax_function(graph, rows, return_x, layout="rows"):
             y = outputs(t_sample, stacked, list(sample_u), params, rows, held)
             return carry, ((y, stacked) if return_x else (y, None))
 
+        # The first sample comes from the same traced body, after an interval
+        # of zero-length steps (which change nothing), so the output functions
+        # are compiled once.
+        def first(a):
+            return jnp.concatenate([jnp.zeros_like(a[:1]), a], axis=0)
+
         _, (ys, xs) = jax.lax.scan(
             interval, (split(x0), held0),
-            (time[1:], starts, steps, ends, flags, stage_inputs, sample_inputs[1:]))
-        ys = jnp.concatenate([y0[None], ys], axis=0)
-        if return_x:
-            xs = jnp.concatenate([x0[None], xs], axis=0)
+            (time, first(starts), first(steps), first(ends), first(flags),
+             jnp.concatenate([stage_inputs[:1], stage_inputs], axis=0), sample_inputs))
         return ys, xs
 
     return run

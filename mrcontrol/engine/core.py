@@ -88,6 +88,8 @@ def make_functions(graph, xp):
                          for r in rows])
 
     def sample(t, x, u, params):
+        if not graph.sampled:
+            return ()
         fresh = {}
         signals(t, x, u, params, (), fresh)
         held = []
