@@ -26,7 +26,7 @@ import warnings
 
 import numpy as np
 
-from mrcontrol.fuzzy import paper_fuzzy_system
+from mrcontrol.paper import paper_fuzzy_system
 
 __all__ = ["build_ferrifuzz", "build_skfuzzy", "exact_reference", "run", "main"]
 

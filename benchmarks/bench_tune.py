@@ -1,6 +1,6 @@
 """Tuning by differential evolution against L-BFGS-B with autodiff gradients, in one run.
 
-On the paper's car and step (``mrcontrol.tune_for_paper``'s setup: paper damper,
+On the paper's car and step (``mrcontrol.paper.tune_for_paper``'s setup: paper damper,
 4 s, comfort objective with travel and tyre load held to the passive car's),
 it tunes the continuous skyhook gain and the paper-structure fuzzy scales with
 both methods and prints time, the parameters found and the objective.
@@ -17,7 +17,7 @@ import mrcontrol
 
 def main():
     print(f"{'design':8s} {'method':24s} {'time s':>7s} {'objective':>10s}  parameters")
-    for name, (factory, bounds) in mrcontrol.TUNING_SETUPS.items():
+    for name, (factory, bounds) in mrcontrol.paper.TUNING_SETUPS.items():
         if name == "sh_add":
             continue
         for method, options in (("differential_evolution",

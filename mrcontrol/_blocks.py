@@ -64,7 +64,17 @@ SAMPLE_TIME_ATTRIBUTE = "mrcontrol_sample_time"
 
 
 def sample_time(block):
-    """The sample time (s) of a block marked by :func:`mrcontrol.sampled`, else ``None``."""
+    """The sample time (s) of a block marked by :func:`mrcontrol.sampled`, else ``None``.
+
+    Parameters
+    ----------
+    block : control.InputOutputSystem
+        A block (an interconnect is never sampled as a whole).
+
+    Returns
+    -------
+    float or None
+    """
     return getattr(block, SAMPLE_TIME_ATTRIBUTE, None)
 
 

@@ -86,7 +86,7 @@ def _print_setup(damper, controllers, to_stderr):
 
 
 def _simulate_roads(systems):
-    from .paper import PAPER_DT, PAPER_DURATION, paper_bump, paper_step
+    from .paper.scenario import PAPER_DT, PAPER_DURATION, paper_bump, paper_step
     from .simulation import simulate
 
     return {road_name: {label: simulate(system, road, PAPER_DURATION, dt=PAPER_DT)
@@ -121,14 +121,9 @@ def _write_plots(directory, runs):
 
 
 def _paper(args):
-    from .paper import (
-        PAPER_TABLE3,
-        paper_closed_loop,
-        paper_controller,
-        paper_damper,
-        paper_table,
-        paper_table_json,
-    )
+    from .paper.controller import paper_controller
+    from .paper.scenario import paper_closed_loop, paper_damper
+    from .paper.table import PAPER_TABLE3, paper_table, paper_table_json
     from .plant import quarter_car
 
     plots = _check_output_directory(args.plots, "--plots") if args.plots else None
@@ -158,9 +153,9 @@ def _paper(args):
 def _compare(args):
     from .closedloop import closed_loop
     from .comparison import compare
-    from .controllers import CONTROLLERS, make_controller
-    from .damper import ChoiPolynomialDamper
-    from .paper import PAPER_DT, paper_bump, paper_damper, paper_step
+    from .controllers.registry import CONTROLLERS, make_controller
+    from .damper.choi import ChoiPolynomialDamper
+    from .paper.scenario import PAPER_DT, paper_bump, paper_damper, paper_step
 
     names = [n.strip() for n in args.controllers.split(",") if n.strip()]
     if not names:
@@ -185,7 +180,7 @@ def _compare(args):
 
 
 def _tune(args):
-    from .designs import TUNED_DESIGNS, tune_for_paper
+    from .paper.designs import TUNED_DESIGNS, tune_for_paper
 
     result = tune_for_paper(args.controller, seed=args.seed)
     report = {"controller": args.controller, "parameters": result.parameters,
@@ -197,8 +192,8 @@ def _tune(args):
 
 def _parser():
     from . import __version__
-    from .controllers import CONTROLLERS
-    from .designs import TUNING_SETUPS
+    from .controllers.registry import CONTROLLERS
+    from .paper.designs import TUNING_SETUPS
     from .studies import add_study_parser
 
     parser = _Parser(prog="mrcontrol",

@@ -31,7 +31,8 @@ import control
 
 from ._blocks import block_info, renamed
 from ._checks import at_most, positive, sequence
-from .damper import ChoiPolynomialDamper, current_driver, damper_inverse, loop_branch, mr_damper
+from .damper.blocks import current_driver, damper_inverse, mr_damper
+from .damper.choi import ChoiPolynomialDamper, loop_branch
 from .damper.model import as_damper_model
 from .loop_parts import (
     DEFAULT_SENSOR_BANDWIDTH,
@@ -281,9 +282,9 @@ def closed_loop(controller, damper=None, params=None, *, i_max=None, inverse_mod
         force, default 100 Hz.
     branch : AccelerationBranch, optional
         Branch mechanism shared by the Choi damper and inverse blocks;
-        default :func:`mrcontrol.loop_branch` (no relay chatter at rest). A
+        default :func:`mrcontrol.damper.loop_branch` (no relay chatter at rest). A
         damper block, or a model that has a mechanism of its own
-        (:class:`mrcontrol.BranchedDamper`), keeps its own unless this is
+        (:class:`mrcontrol.damper.BranchedDamper`), keeps its own unless this is
         given.
     faults : sequence of fault blocks, optional
         Blocks of :mod:`mrcontrol.faults`, each slotted in at its site: a
@@ -384,7 +385,7 @@ def mr_quarter_car(damper=None, driver=None, params=None, name="mr_car", *, tyre
         a damper model for :func:`mrcontrol.mr_damper` (a Choi model gets
         the loop-safe branch blend); default :func:`mrcontrol.mr_damper`
         (Choi, corrected coefficients) with the loop-safe branch blend of
-        :func:`mrcontrol.loop_branch`, which keeps the car at rest from
+        :func:`mrcontrol.damper.loop_branch`, which keeps the car at rest from
         chattering. Pass ``SpencerBoucWen()`` for the Bouc-Wen model.
     driver : control.NonlinearIOSystem, optional
         A block with input ``i_cmd`` and output ``i``; default

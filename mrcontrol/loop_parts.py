@@ -12,7 +12,8 @@ import numpy as np
 
 from ._blocks import block_info, make_block, namespace, renamed
 from ._checks import positive, sequence
-from .damper import ChoiPolynomialDamper, loop_branch, mr_damper
+from .damper.blocks import mr_damper
+from .damper.choi import ChoiPolynomialDamper, loop_branch
 from .damper.model import as_damper_model, offers_inverse
 from .signals import SENSOR_SIGNALS, check_signal_names
 
@@ -133,7 +134,7 @@ def _damper_and_inverse(damper, inverse_model, branch, params, kind):
     as ``damper``, or the model a block of :func:`mrcontrol.mr_damper`
     carries (``block.damper_model``), unless ``inverse_model`` names another.
     A two-branch model (Choi) without a branch mechanism of its own gets
-    ``branch``, by default :func:`mrcontrol.loop_branch` of the inverse
+    ``branch``, by default :func:`mrcontrol.damper.loop_branch` of the inverse
     model (if given) or the damper model.
     """
     damper = ChoiPolynomialDamper() if damper is None else damper

@@ -7,7 +7,8 @@ car::
     improvement (%) = (controlled - baseline) / |baseline| * 100
 
 which is negative when the controlled car is better (smaller RMS), as the
-paper prints it.
+paper prints it. The paper's four metrics are
+:data:`mrcontrol.paper.PAPER_METRICS`.
 """
 
 from __future__ import annotations
@@ -21,7 +22,6 @@ import numpy as np
 from ._checks import real, real_array
 
 __all__ = [
-    "PAPER_METRICS",
     "COMPARISON_METRICS",
     "response_metrics",
     "rms",
@@ -30,15 +30,6 @@ __all__ = [
     "improvement_percent",
     "PerformanceTable",
 ]
-
-#: The paper's Table 3 metrics: key -> (plant output, row label).
-PAPER_METRICS = {
-    "seat_acceleration": ("a_p", "seat acceleration x_p'' (m/s^2)"),
-    "sprung_acceleration": ("a_s", "sprung acceleration x_s'' (m/s^2)"),
-    "seat_displacement": ("x_p", "seat displacement x_p (m)"),
-    "seat_travel": ("seat_travel", "seat travel x_p - x_s (m)"),
-}
-
 
 #: Metrics of :func:`mrcontrol.compare`: key -> (signal, statistic, row label).
 COMPARISON_METRICS = {

@@ -70,9 +70,9 @@ def _measured(speed, seed, distance, height):
 
 def _paper(name):
     def make(speed, seed):
-        from . import paper
+        from .paper import scenario
 
-        return getattr(paper, name)()
+        return getattr(scenario, name)()
     return make
 
 
@@ -170,19 +170,19 @@ def build_road(spec, speed, seed):
 
 
 def _choi(**options):
-    from .damper import ChoiPolynomialDamper
+    from .damper.choi import ChoiPolynomialDamper
 
     return ChoiPolynomialDamper(**options)
 
 
 def _bouc_wen(**options):
-    from .damper import SpencerBoucWen
+    from .damper.boucwen import SpencerBoucWen
 
     return SpencerBoucWen(**options)
 
 
 def _paper_damper():
-    from .paper import paper_damper
+    from .paper.scenario import paper_damper
 
     return paper_damper()
 

@@ -221,7 +221,7 @@ def normalise_metrics(value):
 def normalise_damper(value):
     if value is None or isinstance(value, RoadSpec):
         return value
-    from .damper import ChoiPolynomialDamper
+    from .damper.choi import ChoiPolynomialDamper
 
     if isinstance(value, ChoiPolynomialDamper):
         value = {"kind": "choi", "coefficients": value.coefficients.name,

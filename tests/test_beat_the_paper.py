@@ -8,7 +8,8 @@ batched simulator the tuner used).
 import pytest
 
 import mrcontrol
-from mrcontrol import PAPER_TABLE3, rms, simulate, tuned_closed_loop
+from mrcontrol import rms, simulate
+from mrcontrol.paper import PAPER_TABLE3, tuned_closed_loop
 
 
 @pytest.fixture(scope="module")
@@ -47,4 +48,4 @@ def test_tuned_fuzzy_beats_the_papers_fuzzy_design(passive):
 
 def test_unknown_tuned_design():
     with pytest.raises(ValueError, match="tuned design.*'skyhook', 'fuzzy'"):
-        mrcontrol.tuned_controller("pid")
+        mrcontrol.paper.tuned_controller("pid")

@@ -18,7 +18,7 @@ def no_simulation(monkeypatch):
     def refuse(*args, **kwargs):
         pytest.fail("a simulation ran before the arguments were checked")
 
-    for module in (mrcontrol.simulation, mrcontrol.paper, mrcontrol.comparison):
+    for module in (mrcontrol.simulation, mrcontrol.paper.table, mrcontrol.comparison):
         monkeypatch.setattr(module, "simulate", refuse)
 
 
@@ -109,11 +109,11 @@ def test_paper_prints_its_damper_and_controller(capsys, monkeypatch):
 
     def table(semi_active="paper", params=None, responses=None):
         calls.append(semi_active)
-        values = {key: 1.0 for key in mrcontrol.PAPER_METRICS}
+        values = {key: 1.0 for key in mrcontrol.paper.PAPER_METRICS}
         return mrcontrol.PerformanceTable({"passive": values, "semi_active": values},
                                           baseline="passive")
 
-    monkeypatch.setattr(mrcontrol.paper, "paper_table", table)
+    monkeypatch.setattr(mrcontrol.paper.table, "paper_table", table)
     assert main(["paper"]) == 0
     out = capsys.readouterr().out
     assert out.startswith(f"damper: {mrcontrol.paper_damper()!r}\n")

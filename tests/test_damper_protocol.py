@@ -8,7 +8,6 @@ import pytest
 
 import mrcontrol
 from mrcontrol import (
-    AccelerationBranch,
     ChoiPolynomialDamper,
     DamperModel,
     SpencerBoucWen,
@@ -19,6 +18,7 @@ from mrcontrol import (
     skyhook,
 )
 from mrcontrol._blocks import block_info, namespace
+from mrcontrol.damper import AccelerationBranch
 
 
 class HeatedBingham(DamperModel):
@@ -238,7 +238,7 @@ def test_bouc_wen_loop_tracks_the_force_better_with_its_own_inverse():
     # 10 mm bump and its settling, skyhook (a force law). Tolerances looser
     # than BOUC_WEN_SOLVER_SETTINGS keep it quick; the comparison is of 2x.
     model = SpencerBoucWen()
-    settings = {**mrcontrol.BOUC_WEN_SOLVER_SETTINGS,
+    settings = {**mrcontrol.damper.BOUC_WEN_SOLVER_SETTINGS,
                 "solve_ivp_kwargs": {"rtol": 1e-4, "atol": 1e-7}}
     road, error = mrcontrol.bump(0.01, 2.0, 10.0, 0.01), {}
     for label, inverse in (("own", None), ("choi", ChoiPolynomialDamper())):

@@ -44,7 +44,7 @@ def _my_controller(name="my_controller"):
 
 def _user_wired():
     """Plant, the user's controller, inverse, driver and damper wired by hand."""
-    branch = mrcontrol.loop_branch(DAMPER)
+    branch = mrcontrol.damper.loop_branch(DAMPER)
     blocks = [mrcontrol.quarter_car(), _my_controller(),
               mrcontrol.damper_inverse(DAMPER, branch=branch),
               mrcontrol.current_driver(), mrcontrol.mr_damper(DAMPER, branch=branch)]

@@ -23,7 +23,7 @@ def _bench():
 @pytest.mark.filterwarnings("ignore::DeprecationWarning:skfuzzy")
 def test_benchmark_helpers_on_a_few_points():
     bench = _bench()
-    from mrcontrol.fuzzy import paper_fuzzy_system
+    from mrcontrol.paper import paper_fuzzy_system
 
     fis = paper_fuzzy_system()
     rng = np.random.default_rng(0)

@@ -11,9 +11,9 @@ from mrcontrol.fuzzy import (
     Trapezoidal,
     Triangular,
     defuzzify,
-    paper_fuzzy_system,
 )
 from mrcontrol.fuzzy.variables import LinguisticVariable
+from mrcontrol.paper import paper_fuzzy_system
 
 # Hand-computed cases.  Rounding of a handful of float operations: 1e-14 tolerance.
 TOL = 1e-14

@@ -13,8 +13,8 @@ from mrcontrol.fuzzy import (
     Trapezoidal,
     Triangular,
     evenly_spaced_triangles,
-    paper_fuzzy_system,
 )
+from mrcontrol.paper import paper_fuzzy_system
 
 
 def _general(fis, *args):

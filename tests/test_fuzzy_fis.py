@@ -13,11 +13,11 @@ from mrcontrol.fuzzy import (
     Trapezoidal,
     Triangular,
     format_fis,
-    paper_fuzzy_system,
     parse_fis,
     read_fis,
     write_fis,
 )
+from mrcontrol.paper import paper_fuzzy_system
 
 # Written by hand from the published layout of MATLAB's version-2.0 .fis files
 # (the water-tank example's structure, with a weight and an OR rule added).

@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from mrcontrol.fuzzy import Gaussian2, format_fis, paper_fuzzy_system, parse_fis
+from mrcontrol.fuzzy import Gaussian2, format_fis, parse_fis
+from mrcontrol.paper import paper_fuzzy_system
 
 # MATLAB's shipped tipper example, in the layout MATLAB writes (no NumSamplePoints key,
 # as in every file older MATLAB versions wrote).

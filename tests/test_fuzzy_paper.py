@@ -4,7 +4,7 @@ import control
 import numpy as np
 import pytest
 
-from mrcontrol.fuzzy import (
+from mrcontrol.paper import (
     PAPER_OUTPUT_LABELS,
     PAPER_RULE_TABLE,
     fuzzy_controller,

@@ -7,7 +7,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pytest  # noqa: E402
 
-from mrcontrol.fuzzy import paper_fuzzy_system, plot_membership, plot_rule_table, plot_surface  # noqa: E402
+from mrcontrol.fuzzy import plot_membership, plot_rule_table, plot_surface  # noqa: E402
+from mrcontrol.paper import paper_fuzzy_system  # noqa: E402
 
 
 def test_membership_plot_has_one_line_per_term():

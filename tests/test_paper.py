@@ -2,8 +2,9 @@ import json
 
 import pytest
 
-from mrcontrol import PAPER_TABLE3, improvement_percent, paper_table, paper_table_json
+from mrcontrol import improvement_percent
 from mrcontrol.cli import main
+from mrcontrol.paper import PAPER_TABLE3, paper_table, paper_table_json
 
 # Issue tolerances: 0.1 %, 0.1 %, 0.2 % and 3 % of the printed values. The
 # printed values have 5, 5, 3 and 2 significant digits, which is why the

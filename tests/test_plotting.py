@@ -73,32 +73,32 @@ def test_one_figure_tells_unknown_names_apart():
 
 
 def test_every_plot_function_returns_a_control_plot(result, measured):
-    fis = mrcontrol.paper_fuzzy_system()
+    fis = mrcontrol.paper.paper_fuzzy_system()
     _check(mrcontrol.plot_responses(result.responses), (3, 1))
     _check(mrcontrol.plot_comparison(result, ("a_p", "x_p")), (2, 1))
     _check(mrcontrol.plot_improvements(result), (1, 1))
     _check(mrcontrol.plot_transmissibility(), (1, 2))
     _check(mrcontrol.plot_loop_transmissibility(measured), (1, 2))
-    _check(mrcontrol.plot_hysteresis(mrcontrol.ChoiPolynomialDamper(), currents=(0.0, 1.0),
-                                     points_per_cycle=100), (1, 2))
-    _check(mrcontrol.plot_membership(fis.inputs[0]), (1, 1))
-    _check(mrcontrol.plot_surface(fis, kind="contour", n=11), (1, 1))
-    _check(mrcontrol.plot_rule_table(fis), (1, 1))
+    _check(mrcontrol.damper.plot_hysteresis(mrcontrol.ChoiPolynomialDamper(),
+                                            currents=(0.0, 1.0), points_per_cycle=100), (1, 2))
+    _check(mrcontrol.fuzzy.plot_membership(fis.inputs[0]), (1, 1))
+    _check(mrcontrol.fuzzy.plot_surface(fis, kind="contour", n=11), (1, 1))
+    _check(mrcontrol.fuzzy.plot_rule_table(fis), (1, 1))
 
 
 def test_one_axes_functions_draw_in_the_given_axes(result):
     fig, ax = plt.subplots()
-    fis = mrcontrol.paper_fuzzy_system()
+    fis = mrcontrol.paper.paper_fuzzy_system()
     for cplt in (mrcontrol.plot_improvements(result, ax=ax),
-                 mrcontrol.plot_membership(fis.inputs[0], ax=ax),
-                 mrcontrol.plot_rule_table(fis, ax=ax),
+                 mrcontrol.fuzzy.plot_membership(fis.inputs[0], ax=ax),
+                 mrcontrol.fuzzy.plot_rule_table(fis, ax=ax),
                  mrcontrol.plot_transmissibility(mrcontrol.transmissibility(outputs=["x_p"]),
                                                  ax=ax)):
         assert cplt.axes[0, 0] is ax and cplt.figure is fig
     with pytest.raises(ValueError, match="ax must hold 2 axes"):
         mrcontrol.plot_transmissibility(ax=ax)                # x_p ... and a_p: two units
     with pytest.raises(TypeError, match="ax"):
-        mrcontrol.plot_membership(fis.inputs[0], ax="left")
+        mrcontrol.fuzzy.plot_membership(fis.inputs[0], ax="left")
 
 
 def test_a_controller_has_the_same_colour_in_every_figure(result, measured):

@@ -1,7 +1,7 @@
 """Property-based tests (hypothesis): physics, engines, and hostile input to the public API.
 
 Every test is deterministic (``derandomize=True``). The hostile-input tests
-call every public callable of ``mrcontrol.__all__`` that takes arguments,
+call every public callable (of ``PUBLIC``: the root's, the namespaces') that takes arguments,
 each with one argument replaced by a generated hostile value (strings,
 bools, None, NaN, infinities, negative and huge numbers, huge integers,
 nested lists, arrays of wrong shapes and values, objects, callables), and
@@ -25,6 +25,11 @@ from hypothesis import HealthCheck, Phase, assume, given, settings
 from hypothesis import strategies as st
 
 import mrcontrol
+
+#: The public names: ``mrcontrol.__all__``, the namespaces' and the modules' checking helpers.
+PUBLIC = {name: getattr(module, name) for module in (mrcontrol, mrcontrol.damper, mrcontrol.fuzzy,
+                                                     mrcontrol.paper, mrcontrol.roads,
+                                                     mrcontrol.signals) for name in module.__all__}
 
 SETTINGS = dict(derandomize=True, deadline=None, database=None,
                 suppress_health_check=list(HealthCheck))
@@ -57,8 +62,8 @@ BRANCHES = st.one_of(st.sampled_from(["lower", "upper", "positive", "negative"])
 
 
 @settings(max_examples=150, **SETTINGS)
-@given(st.sampled_from(sorted(mrcontrol.COEFFICIENT_SETS)),
-       st.sampled_from(mrcontrol.EXTRAPOLATION_POLICIES), st.floats(-1e6, 1e6),
+@given(st.sampled_from(sorted(mrcontrol.damper.COEFFICIENT_SETS)),
+       st.sampled_from(mrcontrol.damper.EXTRAPOLATION_POLICIES), st.floats(-1e6, 1e6),
        st.floats(0.0, 2.0), BRANCHES, st.floats(allow_nan=False, allow_infinity=False))
 def test_damper_forces_are_finite(coefficients, extrapolation, v, i, branch, any_v):
     damper = mrcontrol.ChoiPolynomialDamper(coefficients, extrapolation=extrapolation)
@@ -73,7 +78,7 @@ def test_damper_forces_are_finite(coefficients, extrapolation, v, i, branch, any
 
 @settings(max_examples=150, **SETTINGS)
 @given(st.floats(-1e7, 1e7), st.floats(-1e3, 1e3), st.floats(0.1, 10.0), BRANCHES,
-       st.sampled_from(mrcontrol.EXTRAPOLATION_POLICIES))
+       st.sampled_from(mrcontrol.damper.EXTRAPOLATION_POLICIES))
 def test_inverse_current_stays_within_range(force, v, i_max, branch, extrapolation):
     damper = mrcontrol.ChoiPolynomialDamper(i_max=i_max, extrapolation=extrapolation)
     current, clipped = damper.current_for_force(force, v, branch, return_clipped=True)
@@ -82,12 +87,12 @@ def test_inverse_current_stays_within_range(force, v, i_max, branch, extrapolati
         assert damper.force(v, current, branch) == pytest.approx(force, abs=1e-6, rel=1e-9)
 
 
-_FIS = {method: mrcontrol.paper_fuzzy_system(defuzzification=method)
-        for method in mrcontrol.DEFUZZ_METHODS}
+_FIS = {method: mrcontrol.paper.paper_fuzzy_system(defuzzification=method)
+        for method in mrcontrol.fuzzy.DEFUZZ_METHODS}
 
 
 @settings(max_examples=150, **SETTINGS)
-@given(st.sampled_from(mrcontrol.DEFUZZ_METHODS),
+@given(st.sampled_from(mrcontrol.fuzzy.DEFUZZ_METHODS),
        st.lists(st.floats(-1e6, 1e6), min_size=1, max_size=6),
        st.lists(st.floats(-1e6, 1e6), min_size=1, max_size=6))
 def test_fuzzy_outputs_stay_within_the_output_universe(method, xs, ys):
@@ -198,11 +203,11 @@ _TEMPLATE_KWARGS = {"transmissibility": {"omega": np.array([1.0, 2.0])},
 def _templates():
     """Valid positional arguments of the callables that have required ones."""
     m = mrcontrol
-    resp, choi, spencer = _response(), m.choi_coefficients(), m.SPENCER_1997
-    fis = m.paper_fuzzy_system()
+    resp, choi, spencer = _response(), m.damper.choi_coefficients(), m.damper.SPENCER_1997
+    fis = m.paper.paper_fuzzy_system()
     structure = fis.structure()
-    tri = m.Triangular(-1.0, 0.0, 1.0)
-    var, out = (m.LinguisticVariable(n, (-1.0, 1.0), {"Z": tri}) for n in ("e", "u"))
+    tri = m.fuzzy.Triangular(-1.0, 0.0, 1.0)
+    var, out = (m.fuzzy.LinguisticVariable(n, (-1.0, 1.0), {"Z": tri}) for n in ("e", "u"))
     table = m.PerformanceTable({"a": {"m": 1.0}, "b": {"m": 2.0}}, baseline="a")
     plant, quick = m.quarter_car(), (m.quarter_car(), m.step(0.01, 0.001), 0.004)
     keys = {k: 1.0 for k in [*m.DEFAULT_WEIGHTS, "suspension_travel", "tyre_force"]}
@@ -225,12 +230,13 @@ def _templates():
         "Gaussian": (1.0, 0.0), "Gaussian2": (1.0, 0.0, 1.0, 0.5),
         "LinguisticVariable": ("e", (-1.0, 1.0), {"Z": tri}),
         "evenly_spaced_triangles": ("e", (-1.0, 1.0), ["N", "Z", "P"]),
-        "Rule": ({"e": "Z"}, {"u": "Z"}), "RuleBase": ([m.Rule({"e": "Z"}, {"u": "Z"})],),
-        "MamdaniSystem": ([var], [out], [m.Rule({"e": "Z"}, {"u": "Z"})]),
+        "Rule": ({"e": "Z"}, {"u": "Z"}), "RuleBase": ([m.fuzzy.Rule({"e": "Z"}, {"u": "Z"})],),
+        "MamdaniSystem": ([var], [out], [m.fuzzy.Rule({"e": "Z"}, {"u": "Z"})]),
         "SystemStructure": tuple(getattr(structure, f.name)
                                  for f in dataclasses.fields(structure)),
         "defuzzify": (np.linspace(0, 1, 5), np.ones(5)),
-        "read_fis": ("missing.fis",), "parse_fis": (m.format_fis(fis),), "format_fis": (fis,),
+        "read_fis": ("missing.fis",), "parse_fis": (m.fuzzy.format_fis(fis),),
+        "format_fis": (fis,),
         "TracedResponse": (np.zeros(3), {"a": np.zeros(3)}),
         "iso8608_psd": (0.1,), "iso8608_road": ("C", 20.0, 10.0),
         "measured_road": ([0.0, 1.0, 2.0], [0.0, 0.01, 0.0], 10.0),
@@ -252,8 +258,7 @@ def _templates():
 def _cases():
     """``(name, parameter names to replace, args, kwargs)`` for every public callable."""
     cases = []
-    for name in mrcontrol.__all__:
-        obj = getattr(mrcontrol, name)
+    for name, obj in PUBLIC.items():
         if not callable(obj) or isinstance(obj, dict):
             continue
         try:
@@ -360,7 +365,7 @@ def _check_call(function, name, args, kwargs, replaced):
 def test_hostile_arguments_raise_plain_errors(name, params, monkeypatch, tmp_path):
     monkeypatch.chdir(tmp_path)                  # a path that opens finds nothing
     template, replaceable, required = _call_spec(name, params)
-    function, calls = getattr(mrcontrol, name), []
+    function, calls = PUBLIC[name], []
     previous = _signal.signal(_signal.SIGALRM, _alarm)
 
     @settings(max_examples=HOSTILE_EXAMPLES, phases=[Phase.explicit, Phase.generate],

@@ -6,14 +6,16 @@ the pages cannot drift from the code::
     .. mrcontrol-output::
 
        import mrcontrol
-       print(mrcontrol.paper_table())
+       print(mrcontrol.paper.paper_table())
 
 The snippet's source is shown above its output (``:hide-code:`` hides it).
-A snippet that raises fails the build.
+A snippet that raises fails the build, and so does one that uses a deprecated
+name of mrcontrol.
 """
 
 import contextlib
 import io
+import warnings
 
 from docutils import nodes
 from docutils.parsers.rst import Directive, directives
@@ -26,7 +28,8 @@ class MrcontrolOutput(Directive):
     def run(self):
         code = "\n".join(self.content)
         buffer = io.StringIO()
-        with contextlib.redirect_stdout(buffer):
+        with contextlib.redirect_stdout(buffer), warnings.catch_warnings():
+            warnings.filterwarnings("error", message=r"mrcontrol\.", category=DeprecationWarning)
             exec(compile(code, f"<{self.state.document.current_source}>", "exec"), {})
         result = []
         if "hide-code" not in self.options:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from ..fuzzy import fuzzy_controller
 from .linear import lqr_controller, pid_controller
 from .semiactive import (
     add_controller,
@@ -17,6 +16,15 @@ from .semiactive import (
 __all__ = ["CONTROLLERS", "make_controller"]
 
 
+def _fuzzy(**kwargs):
+    """The paper's fuzzy controller, :func:`mrcontrol.fuzzy_controller`."""
+    # mrcontrol.paper sits above the controllers (its tuned designs use them), so the
+    # registry imports the paper's controller when it builds one, not at import.
+    from ..paper.controller import fuzzy_controller
+
+    return fuzzy_controller(**kwargs)
+
+
 def _constant_max(**kwargs):
     i_max = kwargs.pop("i_max", 2.0)
     return constant_current(i_max, i_max=i_max, **kwargs)
@@ -28,7 +36,7 @@ CONTROLLERS = {
     "passive": None,
     "constant_0A": constant_current,
     "constant_max": _constant_max,
-    "fuzzy": fuzzy_controller,
+    "fuzzy": _fuzzy,
     "skyhook_on_off": skyhook_on_off,
     "skyhook": skyhook,
     "groundhook": groundhook,

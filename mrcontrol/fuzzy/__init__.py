@@ -6,21 +6,18 @@ variables), :mod:`.rules` (rules and rule bases), :mod:`.inference`
 structure), :mod:`.firing` (rule firing), :mod:`.defuzz` (exact aggregation
 and defuzzification, MATLAB's sampled variant), :mod:`.compiled` (numpy fast
 paths), :mod:`.arrayeval` (the same exact centroid in any array namespace,
-e.g. JAX), :mod:`.fis` (MATLAB ``.fis`` files), :mod:`.paper` (the source
-paper's controller) and :mod:`.plotting` (figures).
+e.g. JAX), :mod:`.fis` (MATLAB ``.fis`` files) and :mod:`.plotting`
+(figures).
+
+A toolkit, namespaced like ``skfuzzy.control``: its names are imported from
+``mrcontrol.fuzzy``, not from the root package. The source paper's controller
+built with it (rule table, Mamdani system, block) is in :mod:`mrcontrol.paper`.
 """
 
 from .defuzz import DEFUZZ_METHODS, defuzzify
 from .fis import format_fis, parse_fis, read_fis, write_fis
 from .inference import MamdaniSystem
 from .membership import Gaussian, Gaussian2, MembershipFunction, Trapezoidal, Triangular
-from .paper import (
-                    PAPER_INPUT_LABELS,
-                    PAPER_OUTPUT_LABELS,
-                    PAPER_RULE_TABLE,
-                    fuzzy_controller,
-                    paper_fuzzy_system,
-)
 from .plotting import plot_membership, plot_rule_table, plot_surface
 from .rules import Rule, RuleBase
 from .structure import SystemStructure
@@ -32,8 +29,21 @@ __all__ = [
     "Rule", "RuleBase",
     "MamdaniSystem", "SystemStructure",
     "DEFUZZ_METHODS", "defuzzify",
-    "PAPER_INPUT_LABELS", "PAPER_OUTPUT_LABELS", "PAPER_RULE_TABLE",
-    "paper_fuzzy_system", "fuzzy_controller",
     "read_fis", "write_fis", "parse_fis", "format_fis",
     "plot_membership", "plot_surface", "plot_rule_table",
 ]
+
+#: Names that moved to :mod:`mrcontrol.paper` (deprecated here).
+_MOVED = {name: "mrcontrol.paper" for name in (
+    "PAPER_INPUT_LABELS", "PAPER_OUTPUT_LABELS", "PAPER_RULE_TABLE", "paper_fuzzy_system",
+    "fuzzy_controller")}
+
+
+def __getattr__(name):
+    if name == "paper":                      # the deprecated module, which warns
+        from . import paper
+
+        return paper
+    from .._deprecation import moved_attribute
+
+    return moved_attribute(__name__, _MOVED, name)

@@ -390,7 +390,7 @@ class MamdaniSystem:
 
         Examples
         --------
-        >>> from mrcontrol.fuzzy import paper_fuzzy_system
+        >>> from mrcontrol.paper import paper_fuzzy_system
         >>> fis = paper_fuzzy_system()
         >>> float(fis.evaluate_array(0.3, -0.2)) == fis.evaluate(0.3, -0.2)
         True

@@ -1,40 +1,15 @@
-"""The source paper's scenario and its Table 3.
-
-The paper does not state its step. A step of 0.1 m at t = 0.5 s, simulated
-from rest for 4 s and sampled every 1 ms, reproduces the printed passive
-column to about four significant figures (see the docs, "Reproducing the
-paper"). The bump of its Fig. 5 is not specified either; :func:`paper_bump`
-is a documented choice, not a reproduction.
-
-The semi-active column needs the design choices the paper leaves open; the
-ones fixed here are in :func:`paper_damper` and :func:`paper_controller`.
-"""
+"""The source paper's Table 3: its printed values, its metrics and the reproduction."""
 
 from __future__ import annotations
 
 import control
 
-from .closedloop import closed_loop
-from .damper import ChoiPolynomialDamper
-from .fuzzy import fuzzy_controller
-from .metrics import PAPER_METRICS, PerformanceTable, improvement_percent, rms
-from .plant import quarter_car
-from .roads import bump, step
-from .simulation import simulate
+from ..metrics import PerformanceTable, improvement_percent, rms
+from ..plant import quarter_car
+from ..simulation import simulate
+from .scenario import PAPER_DT, PAPER_DURATION, paper_closed_loop, paper_step
 
-__all__ = [
-    "PAPER_TABLE3",
-    "PAPER_DURATION",
-    "PAPER_DT",
-    "paper_step",
-    "paper_bump",
-    "paper_damper",
-    "paper_controller",
-    "paper_closed_loop",
-    "paper_metrics",
-    "paper_table",
-    "paper_table_json",
-]
+__all__ = ["PAPER_TABLE3", "PAPER_METRICS", "paper_metrics", "paper_table", "paper_table_json"]
 
 #: Table 3 of the paper as printed (RMS in SI units, improvements in %).
 PAPER_TABLE3 = {
@@ -46,91 +21,13 @@ PAPER_TABLE3 = {
                             "seat_displacement": -4.91, "seat_travel": -34.04},
 }
 
-#: Simulated time (s) and output sample period (s) of the paper's scenario.
-PAPER_DURATION = 4.0
-PAPER_DT = 1e-3
-
-
-def paper_step():
-    """The step road that reproduces the paper's Table 3: 0.1 m at t = 0.5 s.
-
-    Returns
-    -------
-    Road
-    """
-    return step(0.1, 0.5)
-
-
-def paper_bump():
-    """A haversine bump for the paper's Fig. 5 equivalent (our choice).
-
-    0.1 m high and 2 m long, crossed at 10 m/s from t = 0.5 s (0.2 s long);
-    the paper gives no figures for its bump.
-
-    Returns
-    -------
-    Road
-    """
-    return bump(height=0.1, length=2.0, speed=10.0, t0=0.5)
-
-
-def paper_damper():
-    """The MR damper of the paper's semi-active car, with the choices it leaves open.
-
-    Choi polynomial with the corrected Table 1 (the printed ``b_4`` of the
-    upper curve has lost its sign, see :func:`mrcontrol.loop_closure_gap`),
-    ``i_max = 2 A``, and ``extrapolation="hold"``: beyond the fitted
-    +/-157 mm/s the force stays at its boundary value. The paper's step
-    drives the piston at several m/s, where the raw polynomial diverges; of
-    the policies of :class:`mrcontrol.ChoiPolynomialDamper`, holding the
-    boundary force is the one that reproduces its Table 3 (the viscous
-    continuation adds about 1.6 kN s/m at every current, which lands 6-9
-    points short of the printed improvements).
-
-    Returns
-    -------
-    ChoiPolynomialDamper
-    """
-    return ChoiPolynomialDamper("corrected", i_max=2.0, extrapolation="hold")
-
-
-def paper_controller(**kwargs):
-    """The paper's fuzzy controller with the default design of this toolbox.
-
-    Evenly spaced triangles, ``Vs`` scaled by 0.5 m/s and ``Vrel`` by 1 m/s,
-    output ``C`` in [-1, 1] read as a desired force on the body of
-    ``C x 1.5 kN`` (see :func:`mrcontrol.fuzzy_controller`).
-
-    Parameters
-    ----------
-    **kwargs
-        Passed to :func:`mrcontrol.fuzzy_controller` to change the design.
-
-    Returns
-    -------
-    control.NonlinearIOSystem
-    """
-    design = {"vs_scale": 0.5, "vrel_scale": 1.0, "force_scale": 1500.0, **kwargs}
-    return fuzzy_controller(**design)
-
-
-def paper_closed_loop(controller=None, **loop_options):
-    """The paper's semi-active car: plant, fuzzy controller, inverse model, damper.
-
-    Parameters
-    ----------
-    controller : control.NonlinearIOSystem, optional
-        Controller block; :func:`paper_controller` by default.
-    **loop_options
-        Passed to :func:`mrcontrol.closed_loop`.
-
-    Returns
-    -------
-    control.InterconnectedSystem
-    """
-    loop_options.setdefault("damper", paper_damper())
-    return closed_loop(paper_controller() if controller is None else controller,
-                       **loop_options)
+#: The paper's Table 3 metrics: key -> (plant output, row label).
+PAPER_METRICS = {
+    "seat_acceleration": ("a_p", "seat acceleration x_p'' (m/s^2)"),
+    "sprung_acceleration": ("a_s", "sprung acceleration x_s'' (m/s^2)"),
+    "seat_displacement": ("x_p", "seat displacement x_p (m)"),
+    "seat_travel": ("seat_travel", "seat travel x_p - x_s (m)"),
+}
 
 
 def paper_metrics(response):
@@ -145,7 +42,7 @@ def paper_metrics(response):
     Returns
     -------
     dict
-        Keys of :data:`mrcontrol.PAPER_METRICS`, RMS values in SI units.
+        Keys of :data:`PAPER_METRICS`, RMS values in SI units.
 
     Raises
     ------
@@ -224,7 +121,7 @@ def paper_table_json(table):
     dict
         ``{"passive": {...}, "semi_active": {...} or None,
         "improvement_percent": {...} or None}`` with the metric keys of
-        :data:`mrcontrol.PAPER_METRICS`.
+        :data:`PAPER_METRICS`.
 
     Raises
     ------
@@ -233,8 +130,8 @@ def paper_table_json(table):
         column.
     """
     if not isinstance(table, PerformanceTable) or "passive" not in table.values:
-        raise TypeError("table must be a PerformanceTable from mrcontrol.paper_table (with a "
-                        f"'passive' column), got {table!r}")
+        raise TypeError("table must be a PerformanceTable from mrcontrol.paper.paper_table "
+                        f"(with a 'passive' column), got {table!r}")
     passive = table.values["passive"]
     semi = table.values.get("semi_active")
     improvement = None
