@@ -172,6 +172,9 @@ def renamed(block, name):
     if block.name == name:
         return block
     info = block_info(block)
-    if info is not None and info.rebuild is not None:
-        return info.rebuild(name)
-    return block.copy(name=name)
+    out = info.rebuild(name) if info is not None and info.rebuild is not None else \
+        block.copy(name=name)
+    period = sample_time(block)
+    if period is not None:                  # a sampled block stays sampled
+        setattr(out, SAMPLE_TIME_ATTRIBUTE, period)
+    return out

@@ -125,3 +125,8 @@ def test_a_sample_time_off_the_integration_grid_is_still_exact():
     fine = simulate(loop, STEP, 0.3, step=1e-4)
     for name in METRICS:
         assert rms(coarse, name) == pytest.approx(rms(fine, name), rel=1e-4), name
+
+
+def test_a_renamed_sampled_controller_stays_sampled():
+    loop = closed_loop(sampled(skyhook(2500.0, name="sky"), 2e-3), damper=DAMPER)
+    assert mrcontrol.sampled_blocks(loop) == {"controller": 2e-3}
