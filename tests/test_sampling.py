@@ -130,3 +130,41 @@ def test_a_sample_time_off_the_integration_grid_is_still_exact():
 def test_a_renamed_sampled_controller_stays_sampled():
     loop = closed_loop(sampled(skyhook(2500.0, name="sky"), 2e-3), damper=DAMPER)
     assert mrcontrol.sampled_blocks(loop) == {"controller": 2e-3}
+
+
+def _identity(name):
+    from mrcontrol._blocks import make_block, namespace
+
+    def outfcn(t, x, u, params):
+        return namespace(x, u).stack([u[0]])
+
+    return make_block(None, outfcn, inputs=["u"], outputs=["y"], name=name,
+                      feedthrough={"y": ("u",)})
+
+
+@pytest.mark.parametrize("engine", ["numpy", "jax"])
+def test_a_block_sampled_faster_reads_the_held_value_of_a_slower_one(engine):
+    if engine == "jax":
+        pytest.importorskip("jax")
+    import control
+
+    slow, fast = sampled(_identity("slow"), 3e-3), sampled(_identity("fast"), 1e-3)
+    system = control.interconnect([slow, fast], connections=[["fast.u", "slow.y"]],
+                                  inplist=["slow.u"], inputs=["x_r"],
+                                  outlist=["slow.y", "fast.y"], outputs=["y_slow", "y_fast"])
+    resp = simulate(system, lambda t: t, 0.012, engine=engine, dt=5e-4)
+    t = resp.time
+    expected = np.floor(t / 3e-3 + 1e-9) * 3e-3          # a 3 ms staircase of the ramp
+    np.testing.assert_allclose(resp.outputs["y_slow"], expected, atol=1e-12)
+    np.testing.assert_allclose(resp.outputs["y_fast"], expected, atol=1e-12)
+
+
+def test_a_stateless_system_keeps_its_batch_size_on_jax():
+    pytest.importorskip("jax")
+    import control
+
+    gain = control.ss([], [], [], [[2.0]], inputs=["x_r"], outputs=["y"])
+    batch = mrcontrol.simulate_batch(gain, STEP, 0.01, engine="jax", n=40)
+    reference = mrcontrol.simulate_batch(gain, STEP, 0.01, engine="numpy", n=40)
+    assert batch.outputs.shape == reference.outputs.shape == (1, 40, 11)
+    np.testing.assert_allclose(batch.outputs, reference.outputs)

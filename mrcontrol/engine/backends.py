@@ -103,8 +103,8 @@ def run_numpy(problem):
             stage = problem.stage_inputs[s, j]
             x = rk4_step(derivative, x, float(grid.starts[s, j]), h, stage, params, held)
             if flags[s, j].any():
-                fresh = sample(float(grid.ends[s, j]), x, list(stage[2]), params)
-                held = tuple(f if flag else old for f, old, flag in zip(fresh, held, flags[s, j]))
+                held = sample(float(grid.ends[s, j]), x, list(stage[2]), params, held,
+                              tuple(bool(f) for f in flags[s, j]))
         y[:, :, s + 1] = outputs(float(grid.time[s + 1]), x,
                                  list(problem.sample_inputs[s + 1]), params, rows, held)
         if xs is not None:
@@ -185,9 +185,8 @@ def jax_function(graph, rows, return_x, layout="rows"):
         x = rk4(x, t0, h, stage, params, held)
         if held:
             def renew(x, held):
-                fresh = sample(t_end, stack(x), list(stage[2]), params)
-                return tuple(jnp.where(flag[j], f, old)
-                             for j, (f, old) in enumerate(zip(fresh, held)))
+                return sample(t_end, stack(x), list(stage[2]), params, held,
+                              tuple(flag[j] for j in range(len(held))))
 
             held = jax.lax.cond(jnp.any(flag), renew, lambda x, held: held, x, held)
         return (x, held), None
@@ -222,7 +221,8 @@ def jax_function(graph, rows, return_x, layout="rows"):
 def _compiled(graph, rows, return_x, size):
     import jax
 
-    layout = "rows" if size >= ROWS_FROM else "stacked"
+    # (a system without states has no rows to carry)
+    layout = "rows" if size >= ROWS_FROM and graph.nstates else "stacked"
     key = (graph.key, rows, return_x, layout)
     fn = _COMPILED.get(key)
     if fn is None:

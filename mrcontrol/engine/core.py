@@ -57,16 +57,22 @@ def make_functions(graph, xp):
         shape = zero.shape
         return xp.stack([r if r.shape == shape else xp.broadcast_to(r, shape) for r in rows])
 
-    def signals(t, x, u, params, held=(), fresh=None):
+    def signals(t, x, u, params, held=(), fresh=None, renew=None):
         zero = xp.zeros(x.shape[1:])
         y = [[None] * len(leaf.depends) for leaf in leaves]
         for b, taken in schedule:
             leaf = leaves[b]
-            if held and b in sampled:
+            if held and b in sampled and renew is None:
                 out = held[sampled[b]]
             else:
                 out = leaf.outfcn(t, x[leaf.states], block_inputs(b, y, u, zero), params)
                 if fresh is not None and b in sampled:
+                    out = xp.asarray(out)
+                    out = out[:, None] if out.ndim == 1 else out
+                    out = xp.broadcast_to(out, (leaf.block.noutputs,) + x.shape[1:])
+                    if renew is not None:     # renewed where due, else the held value
+                        j = sampled[b]
+                        out = xp.where(renew[j], out, held[j])
                     fresh[b] = out
             for k in taken:
                 value = out[k]
@@ -87,17 +93,18 @@ def make_functions(graph, xp):
         return xp.stack([xp.broadcast_to(combine(graph.outputs[r], y, u, zero), zero.shape)
                          for r in rows])
 
-    def sample(t, x, u, params):
+    def sample(t, x, u, params, held=(), renew=None):
+        """Outputs of the sampled leaves at ``t``: all afresh, or where ``renew[j]``.
+
+        With ``renew`` (one flag per sampled leaf), a leaf not due keeps its
+        held output, and a leaf that is due reads the held outputs of the
+        others (a block sampled at another rate holds its value in between).
+        """
         if not graph.sampled:
             return ()
         fresh = {}
-        signals(t, x, u, params, (), fresh)
-        held = []
-        for b in graph.sampled:
-            out = fresh[b]
-            out = out[:, None] if out.ndim == 1 else out
-            held.append(xp.broadcast_to(out, (leaves[b].block.noutputs,) + x.shape[1:]))
-        return tuple(held)
+        signals(t, x, u, params, held, fresh, renew)
+        return tuple(fresh[b] for b in graph.sampled)
 
     return derivative, outputs, sample
 
