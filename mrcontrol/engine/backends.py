@@ -195,7 +195,8 @@ def jax_function(graph, rows, return_x, layout="rows"):
         held0 = sample(time[0], x0, list(sample_inputs[0]), params)
 
         def interval(carry, item):
-            t_sample, t_starts, h, t_ends, flag, stage, sample_u = item
+            t_sample, t_starts, h, t_ends, flag, index, sample_u = item
+            stage = stage_inputs[index]
             carry = jax.lax.scan(lambda c, it: step(c, it, params), carry,
                                  (t_starts, h, t_ends, flag, stage))[0]
             x, held = carry
@@ -205,14 +206,15 @@ def jax_function(graph, rows, return_x, layout="rows"):
 
         # The first sample comes from the same traced body, after an interval
         # of zero-length steps (which change nothing), so the output functions
-        # are compiled once.
+        # are compiled once; the stage inputs are indexed, not copied.
         def first(a):
             return jnp.concatenate([jnp.zeros_like(a[:1]), a], axis=0)
 
+        index = jnp.concatenate([jnp.zeros(1, dtype=int), jnp.arange(starts.shape[0])])
         _, (ys, xs) = jax.lax.scan(
             interval, (split(x0), held0),
-            (time, first(starts), first(steps), first(ends), first(flags),
-             jnp.concatenate([stage_inputs[:1], stage_inputs], axis=0), sample_inputs))
+            (time, first(starts), first(steps), first(ends), first(flags), index,
+             sample_inputs))
         return ys, xs
 
     return run

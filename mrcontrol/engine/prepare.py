@@ -31,7 +31,10 @@ DEFAULT_STEP = 5e-4
 MAX_RESULT_BYTES = 4 * 2**30
 
 # Stage inputs per chunk stay below this (bytes); larger batches run in chunks.
-_STAGE_BYTES = 256 * 2**20
+# The JAX loop costs a fixed time per step plus a time per scenario, so its
+# chunks should be large (measured 17.5 ms per scenario at N = 279 against
+# 7.8 ms at N = 1,000): 1 GiB holds 1,024 scenarios of 20 s at 0.5 ms steps.
+_STAGE_BYTES = 2**30
 
 
 def default_step(system):
@@ -281,6 +284,7 @@ def _chunks(n, per_scenario, stage_points, largest):
     size = max(1, min(n, _STAGE_BYTES // max(1, 8 * stage_points))) if per_scenario else n
     if largest is not None:
         size = min(size, largest)
+    size = -(-n // -(-n // size))          # balanced: chunks of equal size, padded least
     return [(start, min(start + size, n)) for start in range(0, n, size)], size
 
 
