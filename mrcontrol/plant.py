@@ -173,11 +173,16 @@ def plant_dynamics(x, u, params, *, tyre="linear"):
         If ``x``, ``u`` or a parameter is not real, or ``params`` is neither
         a QuarterCarParams nor a mapping.
     """
+    return _checked_call(_dynamics, "plant_dynamics", x, u, params, tyre)
+
+
+def _checked_call(function, label, x, u, params, tyre):
+    """``function(x, u, p, unilateral)`` after the checks; numpy results must be finite."""
     x, u, p, unilateral, numpy = _checked(x, u, params, tyre)
     if not numpy:
-        return _dynamics(x, u, p, unilateral)
+        return function(x, u, p, unilateral)
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        return _finite(_dynamics(x, u, p, unilateral), "plant_dynamics")
+        return _finite(function(x, u, p, unilateral), label)
 
 
 def _dynamics(x, u, p, unilateral):
@@ -214,11 +219,7 @@ def plant_outputs(x, u, params, *, tyre="linear"):
     ValueError, TypeError
         As :func:`plant_dynamics`.
     """
-    x, u, p, unilateral, numpy = _checked(x, u, params, tyre)
-    if not numpy:
-        return _outputs(x, u, p, unilateral)
-    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        return _finite(_outputs(x, u, p, unilateral), "plant_outputs")
+    return _checked_call(_outputs, "plant_outputs", x, u, params, tyre)
 
 
 def _outputs(x, u, p, unilateral):

@@ -218,10 +218,8 @@ class DamperModel(abc.ABC):
             If an argument is NaN or infinite, the state has the wrong shape,
             the current is outside [0, i_max] or the result is not finite.
         """
-        state, velocity, current = self._checked(state, velocity, current)
-        with np.errstate(all="ignore"):
-            out = np.asarray(self.derivative_xp(state, velocity, current), dtype=float)
-        return _finite(out, "the state derivative", velocity)
+        return self._evaluate(self.derivative_xp, "the state derivative", state, velocity,
+                              current)
 
     def state_force(self, state, velocity, current):
         """Damper force in N (positive resisting extension).
@@ -241,10 +239,14 @@ class DamperModel(abc.ABC):
         ValueError
             As for :meth:`state_derivative`.
         """
+        return self._evaluate(self.force_xp, "the force", state, velocity, current)
+
+    def _evaluate(self, function, what, state, velocity, current):
+        """``function(state, velocity, current)`` after the checks, as a finite array."""
         state, velocity, current = self._checked(state, velocity, current)
         with np.errstate(all="ignore"):
-            out = np.asarray(self.force_xp(state, velocity, current), dtype=float)
-        return _finite(out, "the force", velocity)
+            out = np.asarray(function(state, velocity, current), dtype=float)
+        return _finite(out, what, velocity)
 
     def state_current(self, force, velocity, state):
         """Current in [0, i_max] giving a desired force, the nearest one where none does.

@@ -162,7 +162,7 @@ def jax_function(graph, rows, return_x, layout="rows"):
     def stack(x):
         if layout != "rows":
             return x
-        return jnp.stack(x) if n else jnp.zeros((0, x[0].shape[0] if x else 1))
+        return jnp.stack(x)                 # rows only for systems with states (_compiled)
 
     def split(x):
         return x if layout != "rows" else tuple(x[k] for k in range(n))
