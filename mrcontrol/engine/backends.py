@@ -21,7 +21,8 @@ import numpy as np
 
 from .core import make_functions, rk4_step
 
-__all__ = ["Problem", "ENGINES", "available_engines", "run_numpy", "run_jax", "jax_function"]
+__all__ = ["Problem", "ENGINES", "available_engines", "run_numpy", "run_jax", "jax_function",
+           "is_warm"]
 
 #: Engines of :func:`mrcontrol.simulate` and :func:`mrcontrol.simulate_batch`.
 ENGINES = ("python-control", "numpy", "jax")
@@ -220,11 +221,15 @@ def jax_function(graph, rows, return_x, layout="rows"):
     return run
 
 
+def _layout(graph, size):
+    # (a system without states has no rows to carry)
+    return "rows" if size >= ROWS_FROM and graph.nstates else "stacked"
+
+
 def _compiled(graph, rows, return_x, size):
     import jax
 
-    # (a system without states has no rows to carry)
-    layout = "rows" if size >= ROWS_FROM and graph.nstates else "stacked"
+    layout = _layout(graph, size)
     key = (graph.key, rows, return_x, layout)
     fn = _COMPILED.get(key)
     if fn is None:
@@ -248,6 +253,23 @@ def jax_arguments(problem):
             jnp.asarray(problem.sample_inputs, dtype=jnp.float64))
 
 
+_WARM = set()
+
+
+def _shapes(problem):
+    """The compiled function and argument shapes of a problem (what a JAX trace depends on)."""
+    params = tuple(sorted((k, np.shape(v)) for k, v in problem.params.items()))
+    return (problem.graph.key, problem.rows, problem.return_x,
+            _layout(problem.graph, problem.size), problem.x0.shape,
+            problem.grid.shape, problem.stage_inputs.shape, problem.sample_inputs.shape,
+            problem.sample_flags.shape, params)
+
+
+def is_warm(problem):
+    """Whether :func:`run_jax` has already compiled the function for this problem's shapes."""
+    return _shapes(problem) in _WARM
+
+
 def run_jax(problem):
     """Integrate with the JAX-compiled function of the problem's structure.
 
@@ -261,6 +283,7 @@ def run_jax(problem):
     with jax.enable_x64(True):
         fn = _compiled(problem.graph, problem.rows, problem.return_x, problem.size)
         ys, xs = fn(*jax_arguments(problem))
+        _WARM.add(_shapes(problem))
         ys = np.moveaxis(np.asarray(ys), 0, -1)
         xs = None if xs is None else np.moveaxis(np.asarray(xs), 0, -1)
     return ys, xs

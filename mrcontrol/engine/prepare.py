@@ -9,15 +9,18 @@ the memory the results will need.
 
 from __future__ import annotations
 
+import collections
 import math
 import numbers
+import os
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
 from .._blocks import block_info
 from .._checks import positive, real_array
 from ..roads import Road, check_road
-from .backends import ENGINES, Problem, available_engines
+from .backends import ENGINES, Problem, available_engines, is_warm
 from .core import TimeGrid, sample_flags, sample_instants
 from .graph import system_graph
 
@@ -279,11 +282,28 @@ def prepare(system, roads, duration, *, n=None, params=None, inputs=None, x0=Non
 # Python overhead per operation, takes the whole batch).
 _JAX_CHUNK = 1024
 
+# The JAX engine runs its chunks concurrently, one per core: XLA on a CPU
+# spreads one loop of a thousand scenarios poorly over cores (two chunks on
+# two threads ran 2-2.7 times faster than one after the other), and a compiled
+# call releases the GIL. A batch is split so that every worker has a chunk,
+# but no chunk is smaller than this (a chunk's loop has a fixed cost per step).
+_PARALLEL_MIN = 64
 
-def _chunks(n, per_scenario, stage_points, largest):
+
+def workers():
+    """Cores this process may use: the JAX engine's concurrent chunks."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:                               # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def _chunks(n, per_scenario, stage_points, largest, parallel=1):
     size = max(1, min(n, _STAGE_BYTES // max(1, 8 * stage_points))) if per_scenario else n
     if largest is not None:
         size = min(size, largest)
+    if parallel > 1 and n >= parallel * _PARALLEL_MIN:
+        size = min(size, -(-n // parallel))
     size = -(-n // -(-n // size))          # balanced: chunks of equal size, padded least
     return [(start, min(start + size, n)) for start in range(0, n, size)], size
 
@@ -297,8 +317,9 @@ def problems(spec):
     grid, n, labels = spec["grid"], spec["n"], spec["labels"]
     stage_times = grid.stage_times()
     per_scenario = any(isinstance(s, list) for s in spec["sources"].values())
-    largest = _JAX_CHUNK if spec["engine"] == "jax" else None
-    chunks, size = _chunks(n, per_scenario, stage_times.size + grid.time.size, largest)
+    jax = spec["engine"] == "jax"
+    chunks, size = _chunks(n, per_scenario, stage_times.size + grid.time.size,
+                           _JAX_CHUNK if jax else None, workers() if jax else 1)
     for start, stop in chunks:
         pad = size - (stop - start)
 
@@ -346,17 +367,38 @@ def sampled_inputs(spec):
 def run_problem(spec, run):
     """Run every chunk with ``run(problem)`` and join the results.
 
+    On the JAX engine the chunks run concurrently, one per core
+    (:func:`workers`), at most that many sampled at a time; the first runs
+    alone while its shape is not compiled yet, so it is compiled once.
+
     Returns ``(outputs, states)`` of shapes ``(n_rows, N, n_samples)`` and
     ``(n_states, N, n_samples)`` (or ``None``).
     """
-    ys, xs = [], []
-    for start, stop, problem in problems(spec):
-        y, x = run(problem)
-        ys.append(y[:, :stop - start])
-        xs.append(None if x is None else x[:, :stop - start])
+    parts = problems(spec)
+    results = []
+    count = workers() if spec["engine"] == "jax" else 1
+    if count == 1:
+        results = [(start, stop, run(problem)) for start, stop, problem in parts]
+    else:
+        with ThreadPoolExecutor(count) as pool:
+            pending = collections.deque()
+            for start, stop, problem in parts:
+                if len(pending) >= count:
+                    results.append(_finished(pending.popleft()))
+                pending.append((start, stop, pool.submit(run, problem)))
+                if len(results) + len(pending) == 1 and not is_warm(problem):
+                    results.append(_finished(pending.popleft()))    # compiles the shape
+            results.extend(_finished(item) for item in pending)
+    ys = [y[:, :stop - start] for start, stop, (y, _) in results]
+    xs = [None if x is None else x[:, :stop - start] for start, stop, (_, x) in results]
     y = np.concatenate(ys, axis=1)
     x = None if xs[0] is None else np.concatenate(xs, axis=1)
     return y, x
+
+
+def _finished(item):
+    start, stop, future = item
+    return start, stop, future.result()
 
 
 def road_like(value):
