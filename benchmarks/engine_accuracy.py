@@ -3,8 +3,14 @@
 For every controller of :data:`mrcontrol.CONTROLLERS` (paper damper) on the
 paper's step and bump, it simulates 4 s with the python-control engine at
 ``rtol = 1e-8`` (the reference) and with the JAX engine (or numpy where JAX
-is missing) at its default 0.5 ms step, and prints the relative difference
+is missing) at its default step (1 ms, or the finer step a controller
+declares), and prints the relative difference
 of the four Table-3 RMS metrics, and the largest of all.
+
+It then simulates the paper's fuzzy loop on four class-C ISO 8608 roads
+(20 s at 20 m/s) at the default step and at 0.5 and 0.25 ms, and prints
+the largest relative difference of the ISO 2631 measures (``a_w``, VDV,
+tyre-load ratio) against the 0.25 ms run.
 
     python benchmarks/engine_accuracy.py              # every controller, ~15 min
     python benchmarks/engine_accuracy.py skyhook add  # some of them
@@ -39,7 +45,27 @@ def main(names):
             print(f"{name:16s} {road_name:5s} " + " ".join(f"{100 * d:11.4f}%" for d in diffs),
                   f"({fast.engine})", flush=True)
     print(f"largest difference: {100 * worst:.4f} % (goal: 0.5 %)")
-    return 0 if np.isfinite(worst) else 1
+    comfort = _comfort()
+    return 0 if np.isfinite(worst) and np.isfinite(comfort) else 1
+
+
+def _comfort():
+    loop = mrcontrol.paper_closed_loop()
+    roads = [mrcontrol.iso8608_road("C", 20.0, 400.0, seed=seed) for seed in range(4)]
+    measures = ("a_w", "vdv", "tyre_load_ratio")
+    values = {}
+    for step in (2.5e-4, 5e-4, None):
+        batch = mrcontrol.simulate_batch(loop, roads, 20.0, outputs=["a_p", "tyre_force"],
+                                         step=step)
+        table = mrcontrol.evaluate_metrics(batch, measures)
+        values[step] = np.array([np.asarray(table[m]) for m in measures])
+    reference = values[2.5e-4]
+    worst = np.nan
+    for step, label in ((5e-4, "0.5 ms"), (None, "default")):
+        worst = np.max(np.abs(values[step] / reference - 1))
+        print(f"ISO 2631 measures, 4 class-C roads of 20 s, {label} step against 0.25 ms: "
+              f"largest difference {worst:.2e}")
+    return worst
 
 
 if __name__ == "__main__":

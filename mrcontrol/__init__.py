@@ -131,7 +131,7 @@ __all__ = [
     # controllers (all of mrcontrol.controllers, and the paper's fuzzy controller)
     "constant_current", "skyhook_on_off", "skyhook", "groundhook",  # noqa: F405
     "hybrid_skyhook_groundhook", "add_controller", "sh_add", "SH_ADD_STEP",  # noqa: F405
-    "DYKE_STEP", "pid_controller", "lqr_gains", "lqr_controller",  # noqa: F405
+    "ON_OFF_STEP", "DYKE_STEP", "pid_controller", "lqr_gains", "lqr_controller",  # noqa: F405
     "LQR_STATE_SIGNALS", "CONTROLLERS", "make_controller", "fuzzy_controller",  # noqa: F405
     # the loop, sampled ECU blocks, the fail-safe supervisor
     "DEFAULT_SENSOR_BANDWIDTH", "LoopBlocks", "sensors", "loop_blocks", "closed_loop",

@@ -35,7 +35,8 @@ attribute ``block.mrcontrol``:
 ``max_step``
     The largest fixed integration step (s) at which the block's law is
     resolved (a law that chatters needs finer steps); the fixed-step engines
-    use the smallest of a system's, and 0.5 ms when none declares one.
+    use the smallest of a system's, and 1 ms (:data:`mrcontrol.DEFAULT_STEP`) when
+    none declares one.
 ``site``
     Where a fault or supervision block slots into :func:`mrcontrol.closed_loop`
     (``"sensor"``, ``"command"``, ``"current"``), ``None`` for other blocks.

@@ -91,8 +91,9 @@ def simulate_batch(system, roads, duration, *, params=None, engine=None, outputs
     dt : float, optional
         Output sample period (s), a multiple of ``step``; default 1 ms.
     step : float, optional
-        Integration step (s); by default 0.5 ms, or the finer step a block
-        declares; steps are cut at every road breakpoint.
+        Integration step (s); by default 1 ms (:data:`mrcontrol.DEFAULT_STEP`),
+        or the finer step a block declares, shortened where needed to divide
+        ``dt``; steps are cut at every road breakpoint.
     n : int, optional
         Number of scenarios when nothing else sets it (one road, scalar
         parameters); default 1.

@@ -102,7 +102,7 @@ def sensor_noise(signal, rms, bandwidth=100.0, seed=0, *, components=32, name=No
     bandwidth : float, optional
         Highest noise frequency ``B`` (Hz), in (0, 1e6]; default 100 Hz.
         Keep it well below the Nyquist frequency of a fixed-step integrator
-        (1 kHz at 0.5 ms), which samples the noise at its stages.
+        (500 Hz at the default 1 ms step), which samples the noise at its stages.
     seed : int, optional
         Seed of the frequencies and phases, >= 0; default 0.
     components : int, optional

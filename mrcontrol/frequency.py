@@ -99,8 +99,9 @@ def stepped_sine_transmissibility(system, frequencies, amplitude, outputs=("x_p"
     against the road. The fit over whole periods rejects the mean and the
     higher harmonics of a nonlinear loop.
 
-    The integration step is the engine's 0.5 ms, or 1/50 of the shortest
-    period if that is smaller, and the output period about 1/40 of it.
+    The integration step is the engine's default (1 ms, or the finer step a
+    block declares), or 1/50 of the shortest period if that is smaller, and
+    the output period about 1/40 of it.
 
     Parameters
     ----------
@@ -244,7 +245,9 @@ def random_road_transmissibility(system, roads, duration, outputs=("x_p",), *, n
     params : dict, optional
         python-control parameters for every scenario.
     dt, step : float, optional
-        Output period and integration step (s); 1 ms and 0.5 ms.
+        Output period and integration step (s); 1 ms and the system's
+        default step (:data:`mrcontrol.DEFAULT_STEP`, or the finer step a
+        block declares).
 
     Returns
     -------

@@ -64,7 +64,7 @@ def sensors(signals, bandwidth=DEFAULT_SENSOR_BANDWIDTH, name="sensors"):
     return make_block(updfcn, outfcn, inputs=signals, outputs=signals, states=signals,
                       name=name, feedthrough={},
                       rebuild=lambda new: sensors(signals, bandwidth, new),
-                      key=("sensors", tuple(signals), tau))
+                      key=("sensors", tuple(signals), tau), max_step=tau)
 
 
 def controller_kind(controller):

@@ -132,8 +132,9 @@ def simulate(system, road, duration, *, engine=None, params=None, dt=1e-3, step=
         output). It also bounds the solver's step for inputs whose features
         are unknown (plain callables).
     step : float, optional
-        Integration step (s) of the fixed-step engines; by default 0.5 ms
-        (:data:`DEFAULT_STEP`), or the finer step a block declares.
+        Integration step (s) of the fixed-step engines; by default 1 ms
+        (:data:`DEFAULT_STEP`), or the finer step a block declares, shortened
+        where needed to divide ``dt``.
     inputs : dict, optional
         Values of the system's other inputs, by name: a number (constant) or
         a callable of time. Inputs not named here are zero.

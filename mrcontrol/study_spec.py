@@ -103,7 +103,7 @@ class StudySpec:
     dt : float, optional
         Output sample period (s), default 1 ms.
     step : float, optional
-        Integration step (s); default ``None``, the system's own (0.5 ms, or
+        Integration step (s); default ``None``, the system's own (1 ms, or
         less for a controller that declares a finer step).
     metrics : str or sequence of str, optional
         Registry names (:func:`mrcontrol.evaluate_metric`); default

@@ -90,9 +90,10 @@ def test_bouc_wen_swaps_in():
 
 
 def test_closed_loop_converges_as_tau_is_refined():
-    # Step, 1 A, tau = 2, 1, 0.5 ms against 0.25 ms. Measured: sprung-mass
-    # displacement within 0.4 mm and RMS sprung acceleration within 0.2 %
-    # (8.08-8.09 m/s^2). The force itself does not converge pointwise: near
+    # Step, 1 A, tau = 2, 1, 0.5 ms against 0.25 ms, each at the step its
+    # filter declares (min(1 ms, tau)). Measured: sprung-mass displacement
+    # within 0.4 mm and RMS sprung acceleration within 0.3 % (8.08-8.09
+    # against 8.10 m/s^2). The force itself does not converge pointwise: near
     # rest the Choi branches give +/-1 kN at v = 0 and the loop chatters at an
     # amplitude set by the plant, not by tau (see docs/damper.rst), so the
     # check is on motion quantities, with bounds 2-5x the measured spread.

@@ -254,8 +254,11 @@ def test_bouc_wen_loop_tracks_the_force_better_with_its_own_inverse():
         excess = np.abs(commanded - fd) - np.abs(nearest - fd)
         error[label] = np.sqrt(np.mean((f - nearest) ** 2)), excess.max()
         if label == "own":
+            # The inverse's copy of the state follows the same equations in the
+            # same LSODA run; stiff z-steps amplify rounding to about 2e-8 m
+            # (measured), below the solver's atol (1e-7), the resolution of both.
             np.testing.assert_allclose(_states(resp, "inverse", model.state_names), state,
-                                       rtol=1e-6, atol=1e-9)
+                                       rtol=1e-6, atol=settings["solve_ivp_kwargs"]["atol"])
     assert error["own"][1] < 1e-6 and error["choi"][1] > 100.0
     # ... and the damper force follows the desired force (within what the
     # damper can give) twice as closely; the coil filter (1/eta = 5 ms)

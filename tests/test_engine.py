@@ -13,7 +13,7 @@ from mrcontrol.engine.backends import _COMPILED
 jax = pytest.importorskip("jax")
 
 STEP = mrcontrol.step(0.05, 0.1)
-# A step between two grid points (0.5 ms steps): the grid must be cut there.
+# A step between two grid points (1 ms steps): the grid must be cut there.
 OFF_GRID = mrcontrol.step(0.05, 0.10013)
 DAMPER = mrcontrol.paper_damper()
 
@@ -66,10 +66,12 @@ def test_a_user_wired_interconnect_runs_the_same_on_every_engine():
     for engine in ("numpy", "jax"):
         response = runs[engine] = simulate(system, OFF_GRID, 0.4, engine=engine)
         assert response.engine == engine
-        # RK4 at 0.5 ms (error ~h^4) against RK45 at rtol 1e-8. Displacements
-        # agree pointwise; the damper force switches branch within a fraction
-        # of a step, so its samples near a switch differ by a time shift, and
-        # the accuracy stated for it is the metric's (RMS within 0.5 %).
+        # RK4 at 1 ms (error ~h^4) against RK45 at rtol 1e-8 (measured:
+        # displacements 1.5e-4 of their peak, RMS of a_p 1.8e-4, of F_MR
+        # 5.4e-4). Displacements agree pointwise; the damper force switches
+        # branch within a fraction of a step, so its samples near a switch
+        # differ by a time shift, and the accuracy stated for it is the
+        # metric's (RMS within 0.5 %).
         _close(response, reference, ["x_p", "suspension_travel"], 2e-3)
         for name in ("a_p", "F_MR"):
             assert rms(response, name) == pytest.approx(rms(reference, name), rel=5e-3)
@@ -233,7 +235,7 @@ def test_bad_input_is_refused_before_any_simulation():
     with pytest.raises(TypeError, match="not the controller"):
         simulate_batch(skyhook(), STEP, 0.1)
     with pytest.raises(ValueError, match="multiple of step"):
-        simulate_batch(loop, STEP, 0.1, dt=7e-4)
+        simulate_batch(loop, STEP, 0.1, dt=7e-4, step=5e-4)
 
 
 def test_a_road_returning_garbage_is_named():

@@ -70,3 +70,73 @@ def test_an_error_in_a_concurrent_chunk_reaches_the_caller(monkeypatch):
     run.seen = []
     with pytest.raises(RuntimeError, match="chunk failed"):
         prep.run_problem(spec, run)
+
+
+# -- the default fixed step ---------------------------------------------------------------
+
+def _step(system, dt=None):
+    return prep.default_step(system, dt)
+
+
+def test_the_default_step_is_one_millisecond_or_what_a_block_declares():
+    from mrcontrol.damper import AccelerationBranch
+
+    assert mrcontrol.DEFAULT_STEP == 1e-3
+    assert _step(mrcontrol.paper_closed_loop()) == 1e-3
+    assert _step(mrcontrol.closed_loop(mrcontrol.skyhook_on_off())) == mrcontrol.ON_OFF_STEP
+    assert _step(mrcontrol.closed_loop(mrcontrol.add_controller())) == mrcontrol.ON_OFF_STEP
+    assert _step(mrcontrol.closed_loop(mrcontrol.sh_add())) == mrcontrol.SH_ADD_STEP
+    # first-order lags declare their time constant: the branch filter (in the
+    # damper and in the inverse), a lagged driver, fast sensors, the PID's filter
+    fast = mrcontrol.mr_damper(branch=AccelerationBranch(tau=2.5e-4))
+    assert _step(mrcontrol.mr_quarter_car(damper=fast)) == 2.5e-4
+    assert _step(mrcontrol.damper_inverse(branch=AccelerationBranch(tau=3e-4))) == 3e-4
+    assert _step(mrcontrol.current_driver(time_constant=4e-4)) == 4e-4
+    assert _step(mrcontrol.sensors(["v_s"], bandwidth=1000.0)) == pytest.approx(
+        1 / (2000 * np.pi))
+    assert _step(mrcontrol.pid_controller(derivative_tau=6e-4)) == 6e-4
+
+
+@pytest.mark.parametrize("dt, step", [(1e-3, 1e-3), (2e-3, 1e-3), (7e-4, 7e-4),
+                                      (2.5e-3, 2.5e-3 / 3), (5e-4, 5e-4)])
+def test_the_default_step_divides_the_output_period(dt, step):
+    assert _step(mrcontrol.paper_closed_loop(), dt) == pytest.approx(step, rel=1e-12)
+    response = mrcontrol.simulate(LOOP, ROAD, 0.05, dt=dt, engine="numpy")
+    assert np.isfinite(response.outputs).all()
+
+
+def test_a_stiff_filter_is_stable_without_a_step_argument():
+    # tau = 0.25 ms: RK4 at 1 ms is unstable there (-h / tau = -4, beyond RK4's
+    # -2.79): the branch state grows 5x per step (measured 5e68 after 0.1 s),
+    # which the bounded branch weight hides from the motion (x_s off by only
+    # 0.26 %). At the declared step the state stays in python-control's range
+    # (peak 1.313 against 1.314 m/s) and x_s within 3e-4 of its peak (measured).
+    from mrcontrol.damper import AccelerationBranch
+
+    car = mrcontrol.mr_quarter_car(damper=mrcontrol.mr_damper(
+        branch=AccelerationBranch(tau=2.5e-4)))
+    kwargs = {"inputs": {"i_cmd": 1.0}}
+    reference = mrcontrol.simulate(car, ROAD, 0.2, engine="python-control",
+                                   solve_ivp_kwargs={"rtol": 1e-8, "atol": 1e-10}, **kwargs)
+    fast = mrcontrol.simulate(car, ROAD, 0.2, engine="numpy", **kwargs)
+    unstable = mrcontrol.simulate(car, ROAD, 0.2, engine="numpy", step=1e-3, **kwargs)
+    assert np.abs(unstable.states[-1]).max() > 1e10
+    assert np.abs(fast.states[-1]).max() < 1.01 * np.abs(reference.states[-1]).max()
+    scale = np.abs(reference.outputs["x_s"]).max()
+    assert np.abs(fast.outputs["x_s"] - reference.outputs["x_s"]).max() < 1e-3 * scale
+
+
+def test_a_damper_model_declares_a_bad_max_step():
+    class Bad(mrcontrol.DamperModel):
+        """A viscous model that declares a negative step."""
+
+        i_max, max_step = 2.0, -1.0
+
+        def derivative_xp(self, state, velocity, current):
+            return state
+
+        def force_xp(self, state, velocity, current):
+            return 1000.0 * (1.0 + current) * velocity
+
+    with pytest.raises(ValueError, match="max_step"):
+        mrcontrol.mr_damper(Bad())

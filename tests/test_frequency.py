@@ -28,8 +28,9 @@ def passive_frd(passive):
 
 
 def test_stepped_sine_of_the_passive_car_is_its_linear_transmissibility(passive_frd):
-    # RK4 at 0.5 ms leaves ~3e-7 at 20 Hz and the 10 s settling ~1e-6 of the slowest mode
-    # (0.69 1/s); 1 % is the requirement, met with a wide margin.
+    # RK4 at 1 ms leaves ~5e-6 at 20 Hz (measured 4.7e-6 in magnitude) and the 10 s
+    # settling ~1e-6 of the slowest mode (0.69 1/s); 1 % is the requirement,
+    # met with a wide margin.
     assert isinstance(passive_frd, control.FrequencyResponseData)
     assert passive_frd.output_labels == OUTPUTS and passive_frd.input_labels == ["x_r"]
     assert np.allclose(passive_frd.omega, 2 * np.pi * FREQUENCIES)

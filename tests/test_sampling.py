@@ -116,9 +116,9 @@ def test_sampling_does_not_change_the_original_block():
 
 
 def test_a_sample_time_off_the_integration_grid_is_still_exact():
-    # 0.7 ms is not a multiple of the 0.5 ms step: its instants cut the steps,
-    # so the coarse run agrees with a fine one (0.1 ms, on the instants) to the
-    # RK4 error (measured 1.6e-5), far below the effect of a 7 % longer period
+    # 0.7 ms does not divide the 1 ms step: its instants cut the steps, so
+    # the coarse run agrees with a fine one (0.1 ms, on the instants) to the
+    # RK4 error (measured 7.9e-6), far below the effect of a 7 % longer period
     # (0.75 ms: 2.7e-3), which is what a hold renewed at the next step would be.
     loop = closed_loop(skyhook(2500.0), damper=DAMPER, sample_time=7e-4)
     coarse = simulate(loop, STEP, 0.3)

@@ -97,7 +97,7 @@ def pid_controller(signal="v_s", kp=3000.0, ki=0.0, kd=0.0, derivative_tau=2e-3,
         feedthrough={"F_desired": (signal,)}, param_ranges=keys.ranges({}),
         rebuild=lambda new: pid_controller(signal, *gains.values(), derivative_tau=tau,
                                            name=new),
-        key=("pid", signal, tau))
+        key=("pid", signal, tau), max_step=tau)
 
 
 def _deflection_model(params):

@@ -57,6 +57,7 @@ __all__ = [
     "add_controller",
     "sh_add",
     "SH_ADD_STEP",
+    "ON_OFF_STEP",
 ]
 
 
@@ -65,6 +66,12 @@ __all__ = [
 #: bump converges to 0.5 % only below about 50 us
 #: (``benchmarks/engine_accuracy.py`` checks it against python-control).
 SH_ADD_STEP = 3.125e-5
+
+#: Fixed step (s) the engines use for the on-off laws (:func:`skyhook_on_off`,
+#: :func:`add_controller`): at the default 1 ms their switching moves the
+#: Table-3 metrics by up to 0.22 % against python-control, at 0.5 ms by 0.13 %
+#: (``benchmarks/engine_accuracy.py``), so they keep the margin of 0.5 ms.
+ON_OFF_STEP = 5e-4
 
 _NONNEGATIVE = {"low": 0.0}
 _POSITIVE = {"low": 0.0, "low_open": True}
@@ -146,7 +153,8 @@ def skyhook_on_off(i_max=2.0, i_min=0.0, width=1e-3, name="controller"):
 
     return static_controller(law, ["v_s", "v_rel"], "i_cmd", _currents(i_min, i_max, width),
                              name, factory=skyhook_on_off, ranges=_CURRENT_RANGES,
-                             arguments={"i_max": i_max, "i_min": i_min, "width": width})
+                             arguments={"i_max": i_max, "i_min": i_min, "width": width},
+                             max_step=ON_OFF_STEP)
 
 
 def skyhook(c_sky=3000.0, width=1e-3, name="controller"):
@@ -277,7 +285,8 @@ def add_controller(i_max=2.0, i_min=0.0, width=0.5, name="controller"):
 
     return static_controller(law, ["a_s", "v_rel"], "i_cmd", _currents(i_min, i_max, width),
                              name, factory=add_controller, ranges=_CURRENT_RANGES,
-                             arguments={"i_max": i_max, "i_min": i_min, "width": width})
+                             arguments={"i_max": i_max, "i_min": i_min, "width": width},
+                             max_step=ON_OFF_STEP)
 
 
 def sh_add(alpha=2 * np.pi * 1.5, i_max=2.0, i_min=0.0, width=0.5, name="controller"):

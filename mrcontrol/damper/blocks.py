@@ -44,7 +44,7 @@ from .._checks import positive
 from ._checks import check_block_signals
 from .boucwen import SpencerBoucWen
 from .choi import ChoiPolynomialDamper
-from .model import as_damper_model, declared, offers_inverse
+from .model import as_damper_model, declared, model_max_step, offers_inverse
 
 __all__ = ["mr_damper", "current_driver", "damper_inverse", "bouc_wen_damper"]
 
@@ -134,7 +134,7 @@ def mr_damper(model=None, *, branch=None, name="damper"):
                        outputs=["F_MR"], states=model.state_names, name=name,
                        feedthrough={"F_MR": reads}, array_api=declared(model, "array_api"),
                        rebuild=lambda new: mr_damper(model, name=new),
-                       key=_key("damper", model))
+                       key=_key("damper", model), max_step=model_max_step(model))
     return _attach(block, model)
 
 
@@ -245,7 +245,7 @@ def damper_inverse(model=None, i_max=None, *, branch=None, name="inverse"):
                        feedthrough={"i_cmd": ("F_desired", "v_rel")},
                        array_api=declared(model, "array_api"),
                        rebuild=lambda new: damper_inverse(model, i_max, name=new),
-                       key=_key("inverse", model, i_max))
+                       key=_key("inverse", model, i_max), max_step=model_max_step(model))
     return _attach(block, model)
 
 
@@ -299,5 +299,6 @@ def current_driver(i_max=2.0, time_constant=None, name="driver"):
     def lagged(t, x, u, params):
         return 1.0 * x
 
+    # a lag of time constant tc is resolved at steps up to tc (RK4 is stable to 2.8 tc)
     return make_block(updfcn, lagged, inputs=inputs, outputs=["i"], states=["i"], name=name,
-                      feedthrough={}, rebuild=rebuild, key=("driver", i_max, tc))
+                      feedthrough={}, rebuild=rebuild, key=("driver", i_max, tc), max_step=tc)

@@ -166,6 +166,11 @@ class BranchedDamper(DamperModel):
         return self.model.i_max
 
     @property
+    def max_step(self):
+        """Largest fixed step (s): the branch filter's ``tau`` (RK4 is stable to 2.8 tau)."""
+        return self.branch.tau
+
+    @property
     def has_inverse(self):
         """True if the two-branch model offers ``branch_current_xp``."""
         return callable(getattr(self.model, "branch_current_xp", None))

@@ -60,6 +60,11 @@ class DamperModel(abc.ABC):
         namespace (default True). ``False`` for a model written with numpy
         calls: the blocks then say so, and the engines run it on numpy
         rather than JAX.
+    max_step : float or None
+        Largest fixed integration step (s) that resolves the model's state
+        dynamics (its fastest time constant), or None (default) for no limit
+        below the engines' default; the blocks declare it to the fixed-step
+        engines.
 
     Notes
     -----
@@ -108,6 +113,8 @@ class DamperModel(abc.ABC):
     state_reads_current = True
     #: Whether the array-level functions run under any array namespace (JAX too).
     array_api = True
+    #: Largest fixed step (s) that resolves the state dynamics; None: no limit.
+    max_step = None
 
     @property
     def n_states(self):
@@ -333,6 +340,17 @@ def offers_inverse(model):
     if isinstance(flag, bool):
         return flag
     return callable(getattr(model, "current_xp", None))
+
+
+def model_max_step(model):
+    """A model's ``max_step`` (s), or None where it declares none (checked > 0)."""
+    value = getattr(model, "max_step", None)
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
+        raise ValueError(f"damper model {type(model).__name__}: max_step must be a step in s "
+                         f"(> 0) or None, got {value!r}")
+    return float(value)
 
 
 def declared(model, flag):

@@ -28,7 +28,10 @@ __all__ = ["MAX_RESULT_BYTES", "DEFAULT_STEP", "default_step", "choose_engine",
            "check_params", "prepare", "problems", "run_problem", "sampled_inputs"]
 
 #: Integration step (s) of the fixed-step engines when no block asks for less.
-DEFAULT_STEP = 5e-4
+#: At 1 ms the four Table-3 metrics of every controller that declares no finer
+#: step agree with python-control at ``rtol = 1e-8`` within 0.05 %
+#: (``benchmarks/engine_accuracy.py``).
+DEFAULT_STEP = 1e-3
 
 #: Largest result (outputs and states) a simulation may allocate, in bytes.
 MAX_RESULT_BYTES = 4 * 2**30
@@ -36,15 +39,22 @@ MAX_RESULT_BYTES = 4 * 2**30
 # Stage inputs per chunk stay below this (bytes); larger batches run in chunks.
 # The JAX loop costs a fixed time per step plus a time per scenario, so its
 # chunks should be large (measured 17.5 ms per scenario at N = 279 against
-# 7.8 ms at N = 1,000): 1 GiB holds 1,024 scenarios of 20 s at 0.5 ms steps.
+# 7.8 ms at N = 1,000): 1 GiB holds 2,048 scenarios of 20 s at 1 ms steps.
 _STAGE_BYTES = 2**30
 
 
-def default_step(system):
-    """The fixed step (s) for a system: 0.5 ms, or the smallest a block declares."""
+def default_step(system, dt=None):
+    """The fixed step (s) for a system: 1 ms, or the smallest a block declares.
+
+    With an output period ``dt``, the largest step at most that which divides
+    ``dt`` (``dt / ceil(dt / step)``), so any ``dt`` works without ``step=``.
+    """
     hints = [info.max_step for leaf in system_graph(system).leaves
              if (info := block_info(leaf.block)) is not None and info.max_step is not None]
-    return min([DEFAULT_STEP, *hints])
+    step = min([DEFAULT_STEP, *hints])
+    if dt is not None:
+        step = dt / math.ceil(dt / step * (1 - 1e-9))
+    return step
 
 
 def choose_engine(engine, graph):
@@ -189,7 +199,7 @@ def prepare(system, roads, duration, *, n=None, params=None, inputs=None, x0=Non
     engine = choose_engine(engine, graph)
     duration = positive(duration, "duration")
     dt = positive(dt, "dt")
-    step = default_step(system) if step is None else positive(step, "step")
+    step = default_step(system, dt) if step is None else positive(step, "step")
     if dt > duration:
         raise ValueError(f"dt must be <= duration ({duration!r} s), got {dt!r}")
     if step > dt * (1 + 1e-9):
