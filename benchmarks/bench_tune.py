@@ -1,7 +1,8 @@
 """Tuning by differential evolution against L-BFGS-B with autodiff gradients, in one run.
 
 On the paper's car and step (``mrcontrol.paper.tune_for_paper``'s setup: paper damper,
-4 s, comfort objective with travel and tyre load held to the passive car's),
+4 s at its 0.5 ms step, comfort objective with travel and tyre load held to the
+passive car's),
 it tunes the continuous skyhook gain and the paper-structure fuzzy scales with
 both methods and prints time, the parameters found and the objective.
 
@@ -26,7 +27,8 @@ def main():
             start = time.perf_counter()
             result = mrcontrol.tune(factory(), bounds, mrcontrol.paper_step(),
                                     mrcontrol.PAPER_DURATION, damper=mrcontrol.paper_damper(),
-                                    method=method, seed=0, **options)
+                                    method=method, seed=0,
+                                    step=mrcontrol.paper.TUNING_STEP, **options)
             cost = time.perf_counter() - start
             values = ", ".join(f"{k} = {v:.4g}" for k, v in result.parameters.items())
             print(f"{name:8s} {method:24s} {cost:7.1f} {result.objective:10.4f}  {values}",

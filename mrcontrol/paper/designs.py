@@ -16,8 +16,8 @@ from ..tuning import tune
 from .controller import paper_controller
 from .scenario import PAPER_DURATION, paper_closed_loop, paper_damper, paper_step
 
-__all__ = ["TUNING_SETUPS", "TUNED_DESIGNS", "tuned_controller", "tuned_closed_loop",
-           "tune_for_paper"]
+__all__ = ["TUNING_SETUPS", "TUNED_DESIGNS", "TUNING_STEP", "tuned_controller",
+           "tuned_closed_loop", "tune_for_paper"]
 
 #: Controller factories and parameter bounds searched by :func:`tune_for_paper`.
 TUNING_SETUPS = {
@@ -26,6 +26,12 @@ TUNING_SETUPS = {
     "fuzzy": (paper_controller, {"vs_scale": (0.05, 1.0), "vrel_scale": (0.1, 2.0),
                                  "force_scale": (500.0, 8000.0)}),
 }
+
+#: Fixed integration step (s) of :func:`tune_for_paper`: 0.5 ms, at which
+#: :data:`TUNED_DESIGNS` were found (the engines' default step before it
+#: became 1 ms); differential evolution follows the exact cost values, so
+#: another step leads it to another (equally good) optimum.
+TUNING_STEP = 5e-4
 
 #: Parameters found by ``mrcontrol tune NAME`` (differential evolution,
 #: seed 0, the options of :func:`tune_for_paper`).
@@ -76,13 +82,18 @@ def tune_for_paper(name, *, maxiter=None, popsize=6, seed=0):
     Returns
     -------
     TuningResult
+
+    Notes
+    -----
+    The simulations run at :data:`TUNING_STEP` (0.5 ms), the step at which
+    :data:`TUNED_DESIGNS` were found.
     """
     choice(name, "name (a tuning setup)", tuple(TUNING_SETUPS))
     factory, bounds = TUNING_SETUPS[name]
     if maxiter is None:
         maxiter = 8 if len(bounds) == 1 else 10
     return tune(factory(), bounds, paper_step(), PAPER_DURATION, damper=paper_damper(),
-                maxiter=maxiter, popsize=popsize, seed=seed)
+                maxiter=maxiter, popsize=popsize, seed=seed, step=TUNING_STEP)
 
 
 def tuned_closed_loop(name):
