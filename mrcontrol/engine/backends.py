@@ -91,25 +91,29 @@ def run_numpy(problem):
     n_samples = grid.time.size
     y = np.empty((len(rows), problem.size, n_samples))
     xs = np.empty((x.shape[0], problem.size, n_samples)) if problem.return_x else None
-    u = list(problem.sample_inputs[0])
-    held = sample(0.0, x, u, params)
-    y[:, :, 0] = outputs(0.0, x, u, params, rows, held)
-    if xs is not None:
-        xs[:, :, 0] = x
+    held = sample(0.0, x, list(problem.sample_inputs[0]), params)
     for s in range(n_samples - 1):
+        if xs is not None:
+            xs[:, :, s] = x
         for j in range(grid.shape[1]):
             h = float(grid.steps[s, j])
-            if h <= 0:
+            if h <= 0 and j:
                 continue
             stage = problem.stage_inputs[s, j]
-            x = rk4_step(derivative, x, float(grid.starts[s, j]), h, stage, params, held)
+            # the outputs at the interval's start come from the first stage of its
+            # first step (which starts there, on the sample's inputs)
+            if j == 0:
+                x, y[:, :, s] = rk4_step(derivative, x, float(grid.starts[s, j]), h, stage,
+                                         params, held, rows)
+            else:
+                x = rk4_step(derivative, x, float(grid.starts[s, j]), h, stage, params, held)
             if flags[s, j].any():
                 held = sample(float(grid.ends[s, j]), x, list(stage[2]), params, held,
                               tuple(bool(f) for f in flags[s, j]))
-        y[:, :, s + 1] = outputs(float(grid.time[s + 1]), x,
-                                 list(problem.sample_inputs[s + 1]), params, rows, held)
-        if xs is not None:
-            xs[:, :, s + 1] = x
+    y[:, :, -1] = outputs(float(grid.time[-1]), x, list(problem.sample_inputs[-1]), params,
+                          rows, held)
+    if xs is not None:
+        xs[:, :, -1] = x
     return y, xs
 
 
@@ -168,54 +172,61 @@ def jax_function(graph, rows, return_x, layout="rows"):
     def split(x):
         return x if layout != "rows" else tuple(x[k] for k in range(n))
 
-    def rk4(x, t0, h, stage, params, held):
+    def rk4(x, t0, h, stage, params, held, batch):
+        # returns the new state and the outputs at t0 (from the first stage)
         def body(carry, s):
-            acc, k_prev = carry
+            acc, k_prev, y_prev = carry
             x_stage = tree_map(lambda a, k: a + (coef_a[s] * h) * k, x, k_prev)
-            k = split(derivative(t0 + coef_a[s] * h, stack(x_stage),
-                                 list(stage[stage_input[s]]), params, held))
-            return (tree_map(lambda a, q: a + coef_b[s] * q, acc, k), k), None
+            k, y = derivative(t0 + coef_a[s] * h, stack(x_stage),
+                              list(stage[stage_input[s]]), params, held, rows)
+            k = split(k)
+            y = jnp.where(s == 0, y, y_prev)
+            return (tree_map(lambda a, q: a + coef_b[s] * q, acc, k), k, y), None
 
         zero = tree_map(jnp.zeros_like, x)
-        (acc, _), _ = jax.lax.scan(body, (zero, zero), jnp.arange(4))
-        return tree_map(lambda a, q: a + h * q, x, acc)
+        y0 = jnp.zeros((len(rows),) + batch)
+        (acc, _, y), _ = jax.lax.scan(body, (zero, zero, y0), jnp.arange(4))
+        return tree_map(lambda a, q: a + h * q, x, acc), y
 
-    def step(carry, item, params):
+    def step(carry, item, params, batch):
         x, held = carry
         t0, h, t_end, flag, stage = item
-        x = rk4(x, t0, h, stage, params, held)
+        x, y = rk4(x, t0, h, stage, params, held, batch)
         if held:
             def renew(x, held):
                 return sample(t_end, stack(x), list(stage[2]), params, held,
                               tuple(flag[j] for j in range(len(held))))
 
             held = jax.lax.cond(jnp.any(flag), renew, lambda x, held: held, x, held)
-        return (x, held), None
+        return (x, held), y
 
     def run(x0, params, time, starts, steps, ends, flags, stage_inputs, sample_inputs):
         held0 = sample(time[0], x0, list(sample_inputs[0]), params)
+        n_intervals = starts.shape[0]
+        # The outputs at the start of an interval come from the first stage of
+        # its first step (it starts there, on the sample's inputs), so the loop
+        # is evaluated four times per step, not five; the last sample comes from
+        # one more interval of zero-length steps at the end, on the last
+        # sample's inputs. The stage inputs are indexed, not copied.
+        last_stage = jnp.broadcast_to(sample_inputs[-1][None, None],
+                                      stage_inputs.shape[1:3] + sample_inputs.shape[1:])
 
         def interval(carry, item):
-            t_sample, t_starts, h, t_ends, flag, index, sample_u = item
-            stage = stage_inputs[index]
-            carry = jax.lax.scan(lambda c, it: step(c, it, params), carry,
-                                 (t_starts, h, t_ends, flag, stage))[0]
-            x, held = carry
-            stacked = stack(x)
-            y = outputs(t_sample, stacked, list(sample_u), params, rows, held)
-            return carry, ((y, stacked) if return_x else (y, None))
+            t_starts, h, t_ends, flag, index = item
+            stage = jnp.where(index < n_intervals,
+                              stage_inputs[jnp.minimum(index, n_intervals - 1)], last_stage)
+            x_start = stack(carry[0])
+            carry, ys = jax.lax.scan(lambda c, it: step(c, it, params, x0.shape[1:]), carry,
+                                     (t_starts, h, t_ends, flag, stage))
+            return carry, ((ys[0], x_start) if return_x else (ys[0], None))
 
-        # The first sample comes from the same traced body, after an interval
-        # of zero-length steps (which change nothing), so the output functions
-        # are compiled once; the stage inputs are indexed, not copied.
-        def first(a):
-            return jnp.concatenate([jnp.zeros_like(a[:1]), a], axis=0)
+        def last(a, value):
+            return jnp.concatenate([a, jnp.broadcast_to(value, a.shape[1:])[None]], axis=0)
 
-        index = jnp.concatenate([jnp.zeros(1, dtype=int), jnp.arange(starts.shape[0])])
         _, (ys, xs) = jax.lax.scan(
             interval, (split(x0), held0),
-            (time, first(starts), first(steps), first(ends), first(flags), index,
-             sample_inputs))
+            (last(starts, time[-1]), last(steps, 0.0), last(ends, time[-1]),
+             last(flags, False), jnp.arange(n_intervals + 1)))
         return ys, xs
 
     return run

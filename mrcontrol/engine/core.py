@@ -30,9 +30,12 @@ __all__ = ["make_functions", "TimeGrid", "rk4_step", "sample_flags", "sample_ins
 def make_functions(graph, xp):
     """``(derivative, outputs, sample)`` of a system graph for the namespace ``xp``.
 
-    ``derivative(t, x, u, params, held=())`` and ``outputs(t, x, u, params,
-    rows, held=())`` take the held outputs of the graph's sampled leaves
+    ``derivative(t, x, u, params, held=(), rows=None)`` and ``outputs(t, x,
+    u, params, rows, held=())`` take the held outputs of the graph's sampled leaves
     (:attr:`SystemGraph.sampled`) in place of calling their output functions;
+    with ``rows``, ``derivative`` also returns those system outputs from the
+    same evaluation (``(dx, outputs)``), which is how the engines record the
+    outputs at the start of a step without evaluating the loop again;
     ``sample(t, x, u, params)`` computes those outputs afresh (a tuple of
     ``(n_outputs, N)`` arrays, one per sampled leaf).
     """
@@ -80,18 +83,24 @@ def make_functions(graph, xp):
                     xp.broadcast_to(value, zero.shape)
         return y, zero
 
-    def derivative(t, x, u, params, held=()):
+    def output_rows(y, u, zero, rows):
+        if not rows:
+            return xp.zeros((0,) + zero.shape)
+        return xp.stack([xp.broadcast_to(combine(graph.outputs[r], y, u, zero), zero.shape)
+                         for r in rows])
+
+    def derivative(t, x, u, params, held=(), rows=None):
         y, zero = signals(t, x, u, params, held)
         parts = [xp.reshape(leaves[b].updfcn(t, x[leaves[b].states],
                                              block_inputs(b, y, u, zero), params),
                             (leaves[b].block.nstates, zero.shape[0]))
                  for b in stateful]
-        return xp.concatenate(parts, axis=0) if parts else 0.0 * x
+        dx = xp.concatenate(parts, axis=0) if parts else 0.0 * x
+        return dx if rows is None else (dx, output_rows(y, u, zero, rows))
 
     def outputs(t, x, u, params, rows, held=()):
         y, zero = signals(t, x, u, params, held)
-        return xp.stack([xp.broadcast_to(combine(graph.outputs[r], y, u, zero), zero.shape)
-                         for r in rows])
+        return output_rows(y, u, zero, rows)
 
     def sample(t, x, u, params, held=(), renew=None):
         """Outputs of the sampled leaves at ``t``: all afresh, or where ``renew[j]``.
@@ -109,19 +118,25 @@ def make_functions(graph, xp):
     return derivative, outputs, sample
 
 
-def rk4_step(derivative, x, t0, h, stage, params, held=()):
+def rk4_step(derivative, x, t0, h, stage, params, held=(), rows=None):
     """One classical Runge-Kutta step from ``t0`` of length ``h``.
 
     ``stage`` has shape ``(3, n_inputs, R)``: the external inputs at the
     step's start (right limit), middle and end (left limit); ``held`` the
-    held outputs of sampled leaves (constant over the step).
+    held outputs of sampled leaves (constant over the step). With ``rows``,
+    returns ``(x_new, outputs at t0)``, the outputs from the first stage's
+    evaluation.
     """
     u0, um, u1 = ([row for row in stage[k]] for k in range(3))
-    k1 = derivative(t0, x, u0, params, held)
+    if rows is None:
+        k1 = derivative(t0, x, u0, params, held)
+    else:
+        k1, y0 = derivative(t0, x, u0, params, held, rows)
     k2 = derivative(t0 + h / 2, x + (h / 2) * k1, um, params, held)
     k3 = derivative(t0 + h / 2, x + (h / 2) * k2, um, params, held)
     k4 = derivative(t0 + h, x + h * k3, u1, params, held)
-    return x + (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4)
+    x_new = x + (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4)
+    return x_new if rows is None else (x_new, y0)
 
 
 class TimeGrid:
