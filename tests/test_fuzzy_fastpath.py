@@ -100,7 +100,10 @@ def test_fast_paths_match_general_path(make):
     np.testing.assert_allclose(scal, ref[:500], rtol=0, atol=1e-13)
 
 
-def test_batch_path_chunks_long_inputs():
+def test_batch_path_chunks_long_inputs(monkeypatch):
+    import mrcontrol.fuzzy.compiled as compiled
+
+    monkeypatch.setattr(compiled, "_CHUNK", 4096)
     fis = paper_fuzzy_system()
     rng = np.random.default_rng(0)
     a, b = rng.uniform(-1, 1, (2, 10000))   # longer than one chunk
@@ -308,3 +311,32 @@ def test_evaluate_array_gradient_matches_finite_differences(make):
         fd = (fis.evaluate(*up) - fis.evaluate(*dn)) / (2 * h)
         np.testing.assert_allclose(g[i], fd, rtol=1e-6, atol=1e-7)
         assert np.abs(g[i]).max() > 0
+
+
+@pytest.mark.parametrize("shuffle, weighted, t_norm", [(False, False, "min"), (True, False, "min"),
+                                                      (True, True, "min"), (True, True, "prod")])
+def test_a_grid_rule_base_fires_as_the_general_path(shuffle, weighted, t_norm):
+    # A full 5 x 5 table (in or out of grid order, weighted or not) is fired as one
+    # broadcast t-norm; the rule-by-rule gathers must give the same strengths.
+    from mrcontrol.fuzzy import Rule
+
+    fis = paper_fuzzy_system()
+    rng = np.random.default_rng(3)
+    rules = list(fis.rules)
+    if shuffle:
+        rules = [rules[k] for k in rng.permutation(len(rules))]
+    weights = rng.uniform(0.2, 1.0, len(rules)) if weighted else np.ones(len(rules))
+    rules = [Rule(r.antecedent, r.consequent, weight=float(w)) for r, w in zip(rules, weights)]
+    grid = MamdaniSystem(fis.inputs, fis.outputs, rules, and_method=t_norm)
+    assert grid._firing._grid is not None
+    a, b = rng.uniform(-1.2, 1.2, (2, 3000))
+    flat = [np.clip(a, -1, 1), np.clip(b, -1, 1)]
+    strengths = grid.fire(flat)
+    grid._firing._grid = None                       # the general, rule-by-rule path
+    np.testing.assert_array_equal(grid.fire(flat), strengths)
+
+
+def test_a_rule_base_with_a_missing_cell_is_not_a_grid():
+    fis = paper_fuzzy_system()
+    partial = MamdaniSystem(fis.inputs, fis.outputs, list(fis.rules)[:-1])
+    assert partial._firing._grid is None

@@ -43,6 +43,7 @@ class RuleFiring:
             rows = [np.where(col[g] == 0, ones if op != "or" else ones + 1, row[g])
                     for g, op in self._groups]
             self._firing.append((neg, ones, rows))
+        self._grid = self._grid_order(st)
         self._reduce = []
         for cons in st.consequent.T:
             used = np.flatnonzero(cons > 0)
@@ -50,9 +51,43 @@ class RuleFiring:
             self._reduce.append((used, cons[used] - 1, terms,
                                  [used[cons[used] == k + 1] for k in terms]))
 
+    @staticmethod
+    def _grid_order(st):
+        """Rule order in the full grid of input terms, or None if the rules are not one.
+
+        A rule base is a *grid* when every rule ANDs one (non-negated) term of
+        every input and the rules cover each combination once (the paper's 5 x 5
+        table); its strengths are then the t-norm of the inputs' memberships
+        broadcast against each other, one operation, with no gathers.
+        """
+        sizes = [len(v.terms) for v in st.inputs]
+        if (st.is_or.any() or (st.antecedent <= 0).any() or st.and_method not in ("min", "prod")
+                or st.n_rules != int(np.prod(sizes))):
+            return None
+        flat = np.ravel_multi_index(tuple((st.antecedent - 1).T), sizes)
+        if not np.array_equal(np.sort(flat), np.arange(st.n_rules)):
+            return None
+        return True if np.array_equal(flat, np.arange(st.n_rules)) else flat
+
+    def _fire_grid(self, flat):
+        st = self.structure
+        op = self._ops[st.and_method]
+        strength = None
+        for var, x in zip(st.inputs, flat):
+            mu = var.fuzzify(x)
+            strength = mu if strength is None else op(strength[:, None, :], mu[None, :, :]) \
+                .reshape(-1, x.size)                   # row-major: the last input fastest
+        if self._grid is not True:
+            strength = strength[self._grid]
+        if self._weighted:
+            strength = strength * st.weight[:, None]
+        return strength
+
     def fire(self, flat):
         """Firing strengths, shape (n_rules, N), of flat NaN-free input arrays."""
         st = self.structure
+        if self._grid is not None:
+            return self._fire_grid(flat)
         n = flat[0].size
         single = len(self._groups) == 1
         strength = np.empty((st.n_rules, n)) if not single else None
