@@ -116,8 +116,10 @@ def test_a_stiff_filter_is_stable_without_a_step_argument():
     car = mrcontrol.mr_quarter_car(damper=mrcontrol.mr_damper(
         branch=AccelerationBranch(tau=2.5e-4)))
     kwargs = {"inputs": {"i_cmd": 1.0}}
+    # (LSODA, a stiff solver, at rtol 1e-6: within 6e-6 of x_s at rtol 1e-8)
     reference = mrcontrol.simulate(car, ROAD, 0.2, engine="python-control",
-                                   solve_ivp_kwargs={"rtol": 1e-8, "atol": 1e-10}, **kwargs)
+                                   solve_ivp_method="LSODA",
+                                   solve_ivp_kwargs={"rtol": 1e-6, "atol": 1e-10}, **kwargs)
     fast = mrcontrol.simulate(car, ROAD, 0.2, engine="numpy", **kwargs)
     unstable = mrcontrol.simulate(car, ROAD, 0.2, engine="numpy", step=1e-3, **kwargs)
     assert np.abs(unstable.states[-1]).max() > 1e10

@@ -543,8 +543,10 @@ def test_all_faults_at_once_agree_on_every_engine():
                                               "delay")]
     chain += [LOOP_FAULTS[k]("v_s") for k in ("slow_coil", "stuck_max")]
     loop = _loop("skyhook", chain)
+    # rtol 1e-5 leaves the reference within 1e-4 of rtol 1e-7 (measured), far
+    # inside the 1 % compared here, in half the time
     reference = mrcontrol.simulate(loop, ROAD, 0.12, engine="python-control",
-                                   solve_ivp_kwargs={"rtol": 1e-7, "atol": 1e-10})
+                                   solve_ivp_kwargs={"rtol": 1e-5, "atol": 1e-10})
     for engine in ("numpy", "jax"):
         _, signals = _run(loop, 0.12, engine)
         _assert_bounded(signals)

@@ -45,7 +45,7 @@ def test_the_paper_names_of_mrcontrol_fuzzy_warn(name):
 
 
 @pytest.mark.parametrize("module, names", [
-    ("mrcontrol.designs", ["TUNED_DESIGNS", "TUNING_SETUPS", "tuned_controller",
+    ("mrcontrol.designs", ["TUNED_DESIGNS", "TUNING_SETUPS", "TUNING_STEP", "tuned_controller",
                            "tuned_closed_loop", "tune_for_paper"]),
     ("mrcontrol.fuzzy.paper", ["paper_fuzzy_system", "fuzzy_controller", "PAPER_RULE_TABLE",
                                "PAPER_INPUT_LABELS", "PAPER_OUTPUT_LABELS"]),
