@@ -8,8 +8,10 @@ paper's step), it times
 * the numpy and JAX engines at N = 1, 100 and 10,000 scenarios, for the
   continuous loops and the same loops with the ECU sampled at 1 kHz
   (``sample_time=1e-3``, against the continuous anchor), each
-  scenario with its own body mass and controller gain (the JAX figures warm,
-  after a first call whose time, compilation included, is printed too);
+  scenario with its own body mass and controller gain (the JAX figures warm:
+  the best of ``--repeat`` calls after a first call whose time, compilation
+  included, is printed too; the best, as :mod:`timeit` advises, because this
+  shared machine's other load only ever adds time);
 
 and prints seconds per scenario, the speed-up over the anchor, and the
 largest relative difference of the four Table-3 metrics between each engine
@@ -28,6 +30,7 @@ import time
 import numpy as np
 
 import mrcontrol
+from mrcontrol.engine.prepare import workers
 
 METRICS = ("a_p", "a_s", "x_p", "seat_travel")
 
@@ -65,9 +68,13 @@ def main(argv=None):
                         help="largest N run on the numpy engine")
     parser.add_argument("--no-sampled", action="store_true",
                         help="skip the loops with a controller sampled at 1 kHz")
+    parser.add_argument("--repeat", type=int, default=3,
+                        help="warm JAX calls timed per row; the best is printed (default 3)")
     args = parser.parse_args(argv)
     road, duration = mrcontrol.paper_step(), mrcontrol.PAPER_DURATION
-    print(f"engines available: {', '.join(mrcontrol.available_engines())}")
+    print(f"engines available: {', '.join(mrcontrol.available_engines())}; default step "
+          f"{1e3 * mrcontrol.DEFAULT_STEP:g} ms; JAX chunks on {workers()} threads; "
+          f"warm JAX: best of {max(1, args.repeat)}")
     print(f"{'loop':13s} {'engine':15s} {'N':>6s} {'first s':>9s} {'s/scenario':>11s} "
           f"{'speed-up':>9s} {'max metric diff':>16s}")
     anchors = {}
@@ -96,10 +103,13 @@ def main(argv=None):
                 first = time.perf_counter() - start
                 cost = first
                 if engine == "jax":
-                    start = time.perf_counter()
-                    batch = mrcontrol.simulate_batch(loop, road, duration, engine=engine,
-                                                     params=params, outputs=list(METRICS))
-                    cost = time.perf_counter() - start
+                    costs = []
+                    for _ in range(max(1, args.repeat)):
+                        start = time.perf_counter()
+                        batch = mrcontrol.simulate_batch(loop, road, duration, engine=engine,
+                                                         params=params, outputs=list(METRICS))
+                        costs.append(time.perf_counter() - start)
+                    cost = min(costs)
                 per = cost / n
                 diff = np.max(np.abs(_metrics(batch, nominal) - reference) / reference)
                 print(f"{label:13s} {engine:15s} {n:6d} {first:9.3f} {per:11.6f} "
