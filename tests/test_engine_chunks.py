@@ -142,3 +142,14 @@ def test_a_damper_model_declares_a_bad_max_step():
 
     with pytest.raises(ValueError, match="max_step"):
         mrcontrol.mr_damper(Bad())
+
+
+def test_the_worker_count_follows_its_environment_variable(monkeypatch):
+    monkeypatch.setenv(prep.WORKERS_VARIABLE, "3")
+    assert prep.workers() == 3
+    for bad in ("0", "-1", "two", "1.5"):
+        monkeypatch.setenv(prep.WORKERS_VARIABLE, bad)
+        with pytest.raises(ValueError, match="MRCONTROL_JAX_WORKERS"):
+            prep.workers()
+    monkeypatch.delenv(prep.WORKERS_VARIABLE)
+    assert prep.workers() >= 1

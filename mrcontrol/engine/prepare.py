@@ -300,8 +300,24 @@ _JAX_CHUNK = 1024
 _PARALLEL_MIN = 64
 
 
+#: Environment variable that sets the JAX engine's worker threads (a positive integer).
+WORKERS_VARIABLE = "MRCONTROL_JAX_WORKERS"
+
+
 def workers():
-    """Cores this process may use: the JAX engine's concurrent chunks."""
+    """Threads that run the JAX engine's chunks: ``$MRCONTROL_JAX_WORKERS`` or the cores.
+
+    Raises
+    ------
+    ValueError
+        If the variable is set to anything but a positive integer.
+    """
+    value = os.environ.get(WORKERS_VARIABLE)
+    if value is not None and value.strip():
+        if not value.strip().isdigit() or int(value) < 1:
+            raise ValueError(f"{WORKERS_VARIABLE} must be a positive integer (threads), "
+                             f"got {value!r}")
+        return int(value)
     try:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:                               # not on Linux
