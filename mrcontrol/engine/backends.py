@@ -139,9 +139,10 @@ def jax_function(graph, rows, return_x, layout="rows"):
     sample_inputs)`` returns ``(outputs, states)`` with outputs of shape
     ``(n_samples, n_rows, N)`` (states ``None`` unless ``return_x``).
 
-    Each RK4 step is a ``lax.scan`` over its four stages, so the right-hand
-    side is traced and compiled once, not four times (half the compile time),
-    and each stage's derivative is a loop-carried value: XLA on CPU compiles
+    Each RK4 step evaluates its first stage, which also gives the outputs at
+    the step's start, and then a ``lax.scan`` over its other three stages, so
+    the right-hand side is traced twice, not four times, and each stage's
+    derivative is a loop-carried value: XLA on CPU compiles
     every derivative row as its own fused loop, which recomputes the
     intermediates the rows share (the damper force, the controller), and
     unrolled stages make each row recompute the earlier stages' as well
@@ -172,26 +173,27 @@ def jax_function(graph, rows, return_x, layout="rows"):
     def split(x):
         return x if layout != "rows" else tuple(x[k] for k in range(n))
 
-    def rk4(x, t0, h, stage, params, held, batch):
-        # returns the new state and the outputs at t0 (from the first stage)
-        def body(carry, s):
-            acc, k_prev, y_prev = carry
-            x_stage = tree_map(lambda a, k: a + (coef_a[s] * h) * k, x, k_prev)
-            k, y = derivative(t0 + coef_a[s] * h, stack(x_stage),
-                              list(stage[stage_input[s]]), params, held, rows)
-            k = split(k)
-            y = jnp.where(s == 0, y, y_prev)
-            return (tree_map(lambda a, q: a + coef_b[s] * q, acc, k), k, y), None
+    def rk4(x, t0, h, stage, params, held):
+        # The first stage is traced apart from the other three: it also gives the
+        # outputs at t0, which inside the stage loop XLA computed on every stage.
+        k1, y = derivative(t0, stack(x), list(stage[0]), params, held, rows)
+        k1 = split(k1)
 
-        zero = tree_map(jnp.zeros_like, x)
-        y0 = jnp.zeros((len(rows),) + batch)
-        (acc, _, y), _ = jax.lax.scan(body, (zero, zero, y0), jnp.arange(4))
+        def body(carry, s):
+            acc, k_prev = carry
+            x_stage = tree_map(lambda a, k: a + (coef_a[s] * h) * k, x, k_prev)
+            k = split(derivative(t0 + coef_a[s] * h, stack(x_stage),
+                                 list(stage[stage_input[s]]), params, held))
+            return (tree_map(lambda a, q: a + coef_b[s] * q, acc, k), k), None
+
+        first = tree_map(lambda q: coef_b[0] * q, k1)
+        (acc, _), _ = jax.lax.scan(body, (first, k1), jnp.arange(1, 4))
         return tree_map(lambda a, q: a + h * q, x, acc), y
 
-    def step(carry, item, params, batch):
+    def step(carry, item, params):
         x, held = carry
         t0, h, t_end, flag, stage = item
-        x, y = rk4(x, t0, h, stage, params, held, batch)
+        x, y = rk4(x, t0, h, stage, params, held)
         if held:
             def renew(x, held):
                 return sample(t_end, stack(x), list(stage[2]), params, held,
@@ -216,7 +218,7 @@ def jax_function(graph, rows, return_x, layout="rows"):
             stage = jnp.where(index < n_intervals,
                               stage_inputs[jnp.minimum(index, n_intervals - 1)], last_stage)
             x_start = stack(carry[0])
-            carry, ys = jax.lax.scan(lambda c, it: step(c, it, params, x0.shape[1:]), carry,
+            carry, ys = jax.lax.scan(lambda c, it: step(c, it, params), carry,
                                      (t_starts, h, t_ends, flag, stage))
             return carry, ((ys[0], x_start) if return_x else (ys[0], None))
 
