@@ -14,10 +14,12 @@ tyre-load ratio) against the 0.25 ms run.
 
     python benchmarks/engine_accuracy.py              # every controller, ~15 min
     python benchmarks/engine_accuracy.py skyhook add  # some of them
+    python benchmarks/engine_accuracy.py --step 1e-3  # every law at one fixed step
 """
 
 from __future__ import annotations
 
+import argparse
 import sys
 
 import numpy as np
@@ -27,8 +29,13 @@ import mrcontrol
 METRICS = ("a_p", "a_s", "x_p", "seat_travel")
 
 
-def main(names):
-    names = names or sorted(mrcontrol.CONTROLLERS)
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("names", nargs="*", help="controllers (default: all)")
+    parser.add_argument("--step", type=float, default=None,
+                        help="fixed step (s) for every law instead of its default")
+    args = parser.parse_args(argv)
+    names = args.names or sorted(mrcontrol.CONTROLLERS)
     roads = {"step": mrcontrol.paper_step(), "bump": mrcontrol.paper_bump()}
     worst = 0.0
     print(f"{'controller':16s} {'road':5s} " + " ".join(f"{m:>12s}" for m in METRICS))
@@ -38,14 +45,14 @@ def main(names):
         for road_name, road in roads.items():
             reference = mrcontrol.simulate(loop, road, 4.0, engine="python-control",
                                            solve_ivp_kwargs={"rtol": 1e-8, "atol": 1e-10})
-            fast = mrcontrol.simulate(loop, road, 4.0)
+            fast = mrcontrol.simulate(loop, road, 4.0, step=args.step)
             diffs = [abs(mrcontrol.rms(fast, m) / mrcontrol.rms(reference, m) - 1)
                      for m in METRICS]
             worst = max(worst, *diffs)
             print(f"{name:16s} {road_name:5s} " + " ".join(f"{100 * d:11.4f}%" for d in diffs),
                   f"({fast.engine})", flush=True)
     print(f"largest difference: {100 * worst:.4f} % (goal: 0.5 %)")
-    comfort = _comfort()
+    comfort = _comfort() if args.step is None else 0.0
     return 0 if np.isfinite(worst) and np.isfinite(comfort) else 1
 
 
@@ -69,4 +76,4 @@ def _comfort():
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
+    sys.exit(main())

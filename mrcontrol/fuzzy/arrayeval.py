@@ -78,10 +78,18 @@ class ArrayEvaluator:
         cons = st.consequent[:, 0]
         self.term_rules = [np.flatnonzero(cons == k + 1).tolist()
                            for k in range(len(st.outputs[0].terms))]
-        # capped-segment groups whose terms all have rules (others contribute 0)
-        self.groups = [(key, float(lo), float(hi), tuple(map(float, a)), tuple(map(float, m)))
-                       for key, lo, hi, a, m in table.groups
-                       if all(self.term_rules[k] for k in key)]
+        # capped-segment groups whose terms all have rules (others contribute 0);
+        # coefficients at rounding level of the largest (the sums of symmetric
+        # pieces that cancel exactly, ~1e-17) are zeros, which _poly skips
+        groups = [g for g in table.groups if all(self.term_rules[k] for k in g[0])]
+        scale = max((abs(v) for g in groups for v in (*g[3], *g[4])), default=0.0)
+        tiny = 64 * np.finfo(float).eps * scale
+
+        def clean(coef):
+            return tuple(0.0 if abs(v) <= tiny else float(v) for v in coef)
+
+        self.groups = [(key, float(lo), float(hi), clean(a), clean(m))
+                       for key, lo, hi, a, m in groups]
         self.midpoint = float(table.midpoint)
 
     def __call__(self, inputs, xp=None):
@@ -107,8 +115,9 @@ class ArrayEvaluator:
             if key not in levels:
                 levels[key] = _reduce(xp.minimum, [alpha[k] for k in key])
             c = levels[key]
-            if lo == 0.0 and hi >= 1.0:
-                t, c1 = c, None                       # levels are in [0, 1]: no clipping
+            # levels are in [0, 1]: with lo = 0, min(c, lo) is 0 and the clip a min
+            if lo == 0.0:
+                t, c1 = (c if hi >= 1.0 else xp.minimum(c, hi)), None
             else:
                 t, c1 = xp.clip(c, lo, hi) - lo, xp.minimum(c, lo)
             area = area + _poly(t, c1, a)
