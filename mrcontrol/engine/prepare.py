@@ -39,7 +39,7 @@ MAX_RESULT_BYTES = 4 * 2**30
 # Stage inputs per chunk stay below this (bytes); larger batches run in chunks.
 # The JAX loop costs a fixed time per step plus a time per scenario, so its
 # chunks should be large (measured 17.5 ms per scenario at N = 279 against
-# 7.8 ms at N = 1,000): 1 GiB holds 2,048 scenarios of 20 s at 1 ms steps.
+# 7.8 ms at N = 1,000): 1 GiB holds about 1,700 scenarios of 20 s at 1 ms steps.
 _STAGE_BYTES = 2**30
 
 
@@ -294,8 +294,9 @@ _JAX_CHUNK = 1024
 
 # The JAX engine runs its chunks concurrently, one per core: XLA on a CPU
 # spreads one loop of a thousand scenarios poorly over cores (two chunks on
-# two threads ran 2-2.7 times faster than one after the other), and a compiled
-# call releases the GIL. A batch is split so that every worker has a chunk,
+# two threads ran 2-2.7 times faster than one after the other on the 2-core
+# development machine; MRCONTROL_JAX_WORKERS=1 runs them in turn), and a
+# compiled call releases the GIL. A batch is split so that every worker has a chunk,
 # but no chunk is smaller than this (a chunk's loop has a fixed cost per step).
 _PARALLEL_MIN = 64
 
