@@ -340,3 +340,18 @@ def test_a_rule_base_with_a_missing_cell_is_not_a_grid():
     fis = paper_fuzzy_system()
     partial = MamdaniSystem(fis.inputs, fis.outputs, list(fis.rules)[:-1])
     assert partial._firing._grid is None
+
+
+def test_evaluate_array_keeps_the_small_coefficients_of_a_narrow_term():
+    # Rounding-level coefficients are dropped relative to their own polynomial:
+    # a term 1e-4 wide in a universe of 1e6 has coefficients ~1e-8 that are real
+    # (against the universe's largest, they would look like rounding).
+    e = evenly_spaced_triangles("e", (-1, 1), ["N", "P"])
+    y = LinguisticVariable("y", (0.0, 1e6), {"narrow": Triangular(0.0, 1e-4, 2e-4),
+                                               "wide": Triangular(1e-4, 5e5, 1e6)})
+    fis = MamdaniSystem([e], [y], [Rule({"e": "N"}, {"y": "narrow"}),
+                                   Rule({"e": "P"}, {"y": "wide"})])
+    x = np.linspace(-1.0, 1.0, 41)
+    exact = _general(fis, x)
+    assert exact[0] == pytest.approx(1e-4, rel=1e-9)          # only the narrow term
+    np.testing.assert_allclose(fis.evaluate_array(x, xp=np), exact, rtol=1e-9, atol=1e-12)

@@ -79,13 +79,12 @@ class ArrayEvaluator:
         self.term_rules = [np.flatnonzero(cons == k + 1).tolist()
                            for k in range(len(st.outputs[0].terms))]
         # capped-segment groups whose terms all have rules (others contribute 0);
-        # coefficients at rounding level of the largest (the sums of symmetric
-        # pieces that cancel exactly, ~1e-17) are zeros, which _poly skips
+        # a coefficient at rounding level of its polynomial's largest (a sum of
+        # symmetric pieces that cancel exactly, ~1e-17) is a zero, which _poly skips
         groups = [g for g in table.groups if all(self.term_rules[k] for k in g[0])]
-        scale = max((abs(v) for g in groups for v in (*g[3], *g[4])), default=0.0)
-        tiny = 64 * np.finfo(float).eps * scale
 
         def clean(coef):
+            tiny = 64 * np.finfo(float).eps * max(abs(v) for v in coef)
             return tuple(0.0 if abs(v) <= tiny else float(v) for v in coef)
 
         self.groups = [(key, float(lo), float(hi), clean(a), clean(m))
