@@ -67,7 +67,6 @@ def _comfort():
         table = mrcontrol.evaluate_metrics(batch, measures)
         values[step] = np.array([np.asarray(table[m]) for m in measures])
     reference = values[2.5e-4]
-    worst = np.nan
     for step, label in ((5e-4, "0.5 ms"), (None, "default")):
         worst = np.max(np.abs(values[step] / reference - 1))
         print(f"ISO 2631 measures, 4 class-C roads of 20 s, {label} step against 0.25 ms: "

@@ -24,7 +24,7 @@ import numbers
 import numpy as np
 
 from .._blocks import namespace
-from .._checks import real_array
+from .._checks import positive, real_array
 
 __all__ = ["DamperModel"]
 
@@ -347,10 +347,7 @@ def model_max_step(model):
     value = getattr(model, "max_step", None)
     if value is None:
         return None
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
-        raise ValueError(f"damper model {type(model).__name__}: max_step must be a step in s "
-                         f"(> 0) or None, got {value!r}")
-    return float(value)
+    return positive(value, f"damper model {type(model).__name__}.max_step")
 
 
 def declared(model, flag):

@@ -53,7 +53,9 @@ class RuleFiring:
 
     @staticmethod
     def _grid_order(st):
-        """Rule order in the full grid of input terms, or None if the rules are not one.
+        """Each rule's index in the grid of input terms, or None if the rules are no grid.
+
+        The index is ``slice(None)`` where the rules are in grid order (a view).
 
         A rule base is a *grid* when every rule ANDs one (non-negated) term of
         every input and the rules cover each combination once (the paper's 5 x 5
@@ -67,7 +69,7 @@ class RuleFiring:
         flat = np.ravel_multi_index(tuple((st.antecedent - 1).T), sizes)
         if not np.array_equal(np.sort(flat), np.arange(st.n_rules)):
             return None
-        return True if np.array_equal(flat, np.arange(st.n_rules)) else flat
+        return slice(None) if np.array_equal(flat, np.arange(st.n_rules)) else flat
 
     def _fire_grid(self, flat):
         st = self.structure
@@ -77,8 +79,7 @@ class RuleFiring:
             mu = var.fuzzify(x)
             strength = mu if strength is None else op(strength[:, None, :], mu[None, :, :]) \
                 .reshape(-1, x.size)                   # row-major: the last input fastest
-        if self._grid is not True:
-            strength = strength[self._grid]
+        strength = strength[self._grid]
         if self._weighted:
             strength = strength * st.weight[:, None]
         return strength
