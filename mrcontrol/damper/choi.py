@@ -128,6 +128,20 @@ class ChoiPolynomialDamper(DamperModel):
         c = self.coefficients
         return np.array([c.b_lower, c.b_upper, c.c_lower, c.c_upper], dtype=float)
 
+    @property
+    def _blend_matrix(self):
+        """Rows ``B_lower, B_upper - B_lower, C_lower, C_upper - C_lower`` (cached).
+
+        A blend at weight ``w`` is then ``lower + w * difference``: two
+        operations per coefficient instead of three.
+        """
+        key = self.coefficients
+        cached = getattr(self, "_blend_cache", None)
+        if cached is None or cached[0] is not key:
+            lb, ub, lc, uc = self._coefficient_matrix
+            cached = self._blend_cache = (key, np.array([lb, ub - lb, lc, uc - lc]))
+        return cached[1]
+
     def _zero_current_secant(self):
         c = self.coefficients
         hi, lo = _to_mm(self.v_fit), _to_mm(-self.v_fit)
@@ -147,21 +161,22 @@ class ChoiPolynomialDamper(DamperModel):
         v_mm = _to_mm(v_in)
         # The four polynomials at once: one (4, 7) @ (7, ...) product with the
         # powers of v (a few array operations instead of 56 on large batches).
-        powers = [0.0 * v_mm + 1.0, v_mm]
+        powers = [xp.ones_like(v_mm), v_mm]
         for _ in range(5):
             powers.append(powers[-1] * v_mm)
-        lower_b, upper_b, lower_c, upper_c = _tensordot(xp, self._coefficient_matrix,
-                                                        xp.stack(powers))
-        b = (1.0 - weight) * lower_b + weight * upper_b
-        k = (1.0 - weight) * lower_c + weight * upper_c
-        return b + self.beyond_slope * (v - v_in), k
+        lower_b, rise_b, lower_c, rise_c = _tensordot(xp, self._blend_matrix, xp.stack(powers))
+        b = lower_b + weight * rise_b
+        k = lower_c + weight * rise_c
+        if self.beyond_slope:
+            b = b + self.beyond_slope * (v - v_in)
+        return b, k
 
     def _force(self, velocity, current, weight):
         b, k = self._affine(velocity, weight)
         return b + current * k
 
-    def _current(self, force, velocity, weight, i_max):
-        """Nearest current in [0, i_max] and a clipped flag (no validation)."""
+    def _nearest_current(self, force, velocity, weight, i_max):
+        """``(current in [0, i_max], force as an array, B, C)`` (no validation)."""
         b, k = self._affine(velocity, weight)
         xp = namespace(force, b, k)
         f = xp.asarray(force)
@@ -169,7 +184,12 @@ class ChoiPolynomialDamper(DamperModel):
         # [0, i_max], so any current is as good; take 0 (least power).
         tiny = xp.abs(k) < 1e-9
         raw = xp.where(tiny, 0.0, (f - b) / xp.where(tiny, 1.0, k))
-        current = xp.clip(raw, 0.0, i_max)
+        return xp.clip(raw, 0.0, i_max), f, b, k
+
+    def _current(self, force, velocity, weight, i_max):
+        """Nearest current in [0, i_max] and a clipped flag (no validation)."""
+        current, f, b, k = self._nearest_current(force, velocity, weight, i_max)
+        xp = namespace(current)
         achieved = b + current * k
         # "Clipped" = the returned current misses the request by more than the
         # round-trip tolerance of the API (1e-6 N, plus 1e-12 relative for
@@ -209,7 +229,7 @@ class ChoiPolynomialDamper(DamperModel):
 
     def branch_current_xp(self, force, velocity, weight):
         """Current in [0, i_max] for a force at an upper-curve weight (array level)."""
-        return self._current(force, velocity, weight, self.i_max)[0]
+        return self._nearest_current(force, velocity, weight, self.i_max)[0]
 
     def derivative_xp(self, state, velocity, current):
         """Branch filter of the default branch mechanism (array level)."""
