@@ -40,6 +40,13 @@ attribute ``block.mrcontrol``:
 ``site``
     Where a fault or supervision block slots into :func:`mrcontrol.closed_loop`
     (``"sensor"``, ``"command"``, ``"current"``), ``None`` for other blocks.
+``update_rows``, ``output_rows``
+    The block's functions as written, for a block made with ``rows=True``:
+    they return a sequence of rows (one per state or output, each a number
+    or an array of the batch shape), and python-control gets them stacked.
+    The engines call them directly and never stack and split a block's
+    rows again (on a batch of 10,000, the plant's 14 outputs are 1 MB that
+    numpy would copy at every evaluation).
 
 Functions of a block are ``f(t, x, u, params)`` with ``x`` of shape
 ``(n_states,)`` or ``(n_states, N)`` and ``u`` of shape ``(n_inputs,)`` or
@@ -58,7 +65,7 @@ from array_api_compat import array_namespace
 from ._checks import block_name
 
 __all__ = ["BlockInfo", "ParameterKeys", "make_block", "block_info", "namespace", "renamed",
-           "is_numpy", "sample_time", "SAMPLE_TIME_ATTRIBUTE"]
+           "is_numpy", "sample_time", "stack_rows", "SAMPLE_TIME_ATTRIBUTE"]
 
 #: Attribute of a block that :func:`mrcontrol.sampled` sets to its sample time.
 SAMPLE_TIME_ATTRIBUTE = "mrcontrol_sample_time"
@@ -90,6 +97,8 @@ class BlockInfo:
     key: object = None
     site: str | None = None
     max_step: float | None = None
+    update_rows: object = None
+    output_rows: object = None
 
 
 class ParameterKeys:
@@ -113,17 +122,40 @@ class ParameterKeys:
         return {key: by_short.get(short, {}) for short, key in self.keys.items()}
 
 
+def stack_rows(rows):
+    """One array of shape ``(len(rows),) + batch shape`` from rows that broadcast."""
+    xp = namespace(*rows)
+    return xp.stack(xp.broadcast_arrays(*(xp.asarray(r) for r in rows)))
+
+
+def _stacked(function):
+    if function is None:
+        return None
+
+    def stacked(t, x, u, params):
+        return stack_rows(function(t, x, u, params))
+
+    return stacked
+
+
 def make_block(updfcn, outfcn, *, inputs, outputs, states=(), name, params=None,
                feedthrough=None, param_ranges=None, rebuild=None, array_api=True, key=None,
-               site=None, max_step=None):
+               site=None, max_step=None, rows=False):
     """A :func:`control.nlsys` block with its :class:`BlockInfo` attached.
 
     ``feedthrough`` maps output names to the inputs they depend on directly;
     ``None`` means every output depends on every input. Outputs not named in
     a given mapping depend on no input. ``name`` is checked first
-    (:func:`mrcontrol._checks.block_name`): a string without dots.
+    (:func:`mrcontrol._checks.block_name`): a string without dots. With
+    ``rows=True``, ``updfcn`` and ``outfcn`` return sequences of rows
+    (:attr:`BlockInfo.output_rows`); the block's python-control functions
+    stack them (:func:`stack_rows`).
     """
     name = block_name(name)
+    update_rows = output_rows = None
+    if rows:
+        update_rows, output_rows = updfcn, outfcn
+        updfcn, outfcn = _stacked(updfcn), _stacked(outfcn)
     inputs, outputs, states = list(inputs), list(outputs), list(states)
     if feedthrough is not None:
         unknown = [o for o in feedthrough if o not in outputs]
@@ -136,7 +168,8 @@ def make_block(updfcn, outfcn, *, inputs, outputs, states=(), name, params=None,
                         params=dict(params or {}))
     sys.mrcontrol = BlockInfo(feedthrough=feedthrough, array_api=array_api,
                               param_ranges=dict(param_ranges or {}), rebuild=rebuild,
-                              key=key, site=site, max_step=max_step)
+                              key=key, site=site, max_step=max_step,
+                              update_rows=update_rows, output_rows=output_rows)
     return sys
 
 

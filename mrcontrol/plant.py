@@ -28,7 +28,7 @@ import control
 import numpy as np
 from array_api_compat import is_array_api_obj
 
-from ._blocks import ParameterKeys, make_block, namespace
+from ._blocks import ParameterKeys, make_block, namespace, stack_rows
 from ._checks import block_name, choice, real_array
 from .params import GRAVITY, PARAM_RANGES, QuarterCarParams
 from .signals import INPUT_NAMES, OUTPUT_NAMES, STATE_NAMES
@@ -133,11 +133,6 @@ def _accelerations(x, u, p, unilateral):
     return a_p, a_s, a_us, tyre
 
 
-def _stack(values):
-    xp = namespace(*values)
-    return xp.stack(xp.broadcast_arrays(*(xp.asarray(v) for v in values)))
-
-
 def plant_dynamics(x, u, params, *, tyre="linear"):
     """State derivative of the quarter car (paper eqs. 5-7).
 
@@ -177,18 +172,18 @@ def plant_dynamics(x, u, params, *, tyre="linear"):
 
 
 def _checked_call(function, label, x, u, params, tyre):
-    """``function(x, u, p, unilateral)`` after the checks; numpy results must be finite."""
+    """``function(x, u, p, unilateral)``, stacked, after the checks; numpy results must be finite."""
     x, u, p, unilateral, numpy = _checked(x, u, params, tyre)
     if not numpy:
-        return function(x, u, p, unilateral)
+        return stack_rows(function(x, u, p, unilateral))
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        return _finite(function(x, u, p, unilateral), label)
+        return _finite(stack_rows(function(x, u, p, unilateral)), label)
 
 
 def _dynamics(x, u, p, unilateral):
-    """:func:`plant_dynamics` without checks (the block's update function)."""
+    """:func:`plant_dynamics` without checks, as rows (the block's update function)."""
     a_p, a_s, a_us, _ = _accelerations(x, u, p, unilateral)
-    return _stack((x[3], x[4], x[5], a_p, a_s, a_us))
+    return x[3], x[4], x[5], a_p, a_s, a_us
 
 
 def plant_outputs(x, u, params, *, tyre="linear"):
@@ -223,13 +218,11 @@ def plant_outputs(x, u, params, *, tyre="linear"):
 
 
 def _outputs(x, u, p, unilateral):
-    """:func:`plant_outputs` without checks (the block's output function)."""
+    """:func:`plant_outputs` without checks, as rows (the block's output function)."""
     x_p, x_s, x_us, v_p, v_s, v_us = (x[k] for k in range(6))
     a_p, a_s, a_us, tyre_force = _accelerations(x, u, p, unilateral)
-    return _stack((
-        x_p, x_s, x_us, v_p, v_s, v_us, a_p, a_s, a_us,
-        v_s - v_us, a_s - a_us, x_s - x_us, x_p - x_s, tyre_force,
-    ))
+    return (x_p, x_s, x_us, v_p, v_s, v_us, a_p, a_s, a_us,
+            v_s - v_us, a_s - a_us, x_s - x_us, x_p - x_s, tyre_force)
 
 
 def quarter_car(params=None, name="plant", *, tyre="linear"):
@@ -294,7 +287,8 @@ def quarter_car(params=None, name="plant", *, tyre="linear"):
         updfcn, outfcn, inputs=INPUT_NAMES, states=STATE_NAMES, outputs=OUTPUT_NAMES,
         name=name, params=keys.defaults, feedthrough=_FEEDTHROUGH,
         param_ranges=keys.ranges(PARAM_RANGES),
-        rebuild=lambda new: quarter_car(p, new, tyre=tyre), key=("quarter_car", tyre))
+        rebuild=lambda new: quarter_car(p, new, tyre=tyre), key=("quarter_car", tyre),
+        rows=True)
 
 
 def passive_statespace(params=None, name="plant"):

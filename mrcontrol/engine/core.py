@@ -42,6 +42,14 @@ def make_functions(graph, xp):
     leaves, schedule, leaf_inputs = graph.leaves, graph.schedule, graph.leaf_inputs
     stateful = [b for b, leaf in enumerate(leaves) if leaf.updfcn is not None]
     sampled = {b: j for j, b in enumerate(graph.sampled)}
+    # Blocks whose inputs are all known at their last output call: their update
+    # function gets the same input array (built once per evaluation, not twice).
+    known, complete = set(), {}
+    for b, taken in schedule:
+        complete[b] = all(term in known for terms in leaf_inputs[b] for term, _ in terms
+                          if term[0] == "y")
+        known.update(("y", b, k) for k in taken)
+    reuse = {b for b in stateful if complete.get(b)}
 
     def combine(terms, y, u, zero):
         total = None
@@ -60,7 +68,12 @@ def make_functions(graph, xp):
         shape = zero.shape
         return xp.stack([r if r.shape == shape else xp.broadcast_to(r, shape) for r in rows])
 
-    def signals(t, x, u, params, held=(), fresh=None, renew=None):
+    def row(value, zero):
+        # one row of the batch shape (a block's rows may be numbers or broadcast)
+        shape = getattr(value, "shape", None)
+        return value if shape == zero.shape else xp.broadcast_to(xp.asarray(value), zero.shape)
+
+    def signals(t, x, u, params, held=(), fresh=None, renew=None, inputs=None):
         zero = xp.zeros(x.shape[1:])
         y = [[None] * len(leaf.depends) for leaf in leaves]
         for b, taken in schedule:
@@ -68,8 +81,13 @@ def make_functions(graph, xp):
             if held and b in sampled and renew is None:
                 out = held[sampled[b]]
             else:
-                out = leaf.outfcn(t, x[leaf.states], block_inputs(b, y, u, zero), params)
+                u_b = block_inputs(b, y, u, zero)
+                if inputs is not None and b in reuse:
+                    inputs[b] = u_b
+                out = leaf.outfcn(t, x[leaf.states], u_b, params)
                 if fresh is not None and b in sampled:
+                    if isinstance(out, (tuple, list)):        # a block's rows
+                        out = xp.stack([row(r, zero) for r in out])
                     out = xp.asarray(out)
                     out = out[:, None] if out.ndim == 1 else out
                     out = xp.broadcast_to(out, (leaf.block.noutputs,) + x.shape[1:])
@@ -78,9 +96,7 @@ def make_functions(graph, xp):
                         out = xp.where(renew[j], out, held[j])
                     fresh[b] = out
             for k in taken:
-                value = out[k]
-                y[b][k] = value if value.shape == zero.shape else \
-                    xp.broadcast_to(value, zero.shape)
+                y[b][k] = row(out[k], zero)
         return y, zero
 
     def output_rows(y, u, zero, rows):
@@ -90,12 +106,17 @@ def make_functions(graph, xp):
                          for r in rows])
 
     def derivative(t, x, u, params, held=(), rows=None):
-        y, zero = signals(t, x, u, params, held)
-        parts = [xp.reshape(leaves[b].updfcn(t, x[leaves[b].states],
-                                             block_inputs(b, y, u, zero), params),
-                            (leaves[b].block.nstates, zero.shape[0]))
-                 for b in stateful]
-        dx = xp.concatenate(parts, axis=0) if parts else 0.0 * x
+        inputs = {}
+        y, zero = signals(t, x, u, params, held, inputs=inputs)
+        parts = []                  # the state derivative, row by row, stacked once
+        for b in stateful:
+            leaf = leaves[b]
+            u_b = inputs[b] if b in inputs else block_inputs(b, y, u, zero)
+            dx = leaf.updfcn(t, x[leaf.states], u_b, params)
+            if not isinstance(dx, (tuple, list)):
+                dx = xp.reshape(dx, (leaf.block.nstates, zero.shape[0]))
+            parts.extend(row(dx[k], zero) for k in range(leaf.block.nstates))
+        dx = xp.stack(parts) if parts else 0.0 * x
         return dx if rows is None else (dx, output_rows(y, u, zero, rows))
 
     def outputs(t, x, u, params, rows, held=()):

@@ -43,6 +43,8 @@ class Leaf:
         Its name, made unique by its path in nested interconnects.
     updfcn, outfcn : callable or None
         ``f(t, x, u, params)``; ``updfcn`` is ``None`` for a static block.
+        For a block made with rows (:attr:`mrcontrol._blocks.BlockInfo.output_rows`)
+        they return a sequence of rows, else one array of rows.
     depends : list of tuple of int
         For each output, the indices of the inputs it depends on directly.
     states : slice
@@ -94,8 +96,9 @@ def _leaf(sys, name, start):
         updfcn, outfcn, depends, key = _linear_functions(sys)
         array_api = True
     else:
-        updfcn = sys.updfcn if sys.nstates else None
-        outfcn = sys.outfcn
+        rows = info is not None and info.output_rows is not None
+        updfcn = (info.update_rows if rows else sys.updfcn) if sys.nstates else None
+        outfcn = info.output_rows if rows else sys.outfcn
         if outfcn is None:
             def outfcn(t, x, u, params, _n=n_out):
                 return x[:_n]

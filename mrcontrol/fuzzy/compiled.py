@@ -147,10 +147,11 @@ class _CentroidTable:
                 c = np.minimum(alpha[take[0]], alpha[take[1]], out=t)
             if use_c1:
                 np.minimum(c, lo, out=c1)
-            if use_clip:
+            if use_clip and use_c1:
                 np.clip(c, lo, hi, out=t)
-                if use_c1:
-                    t -= lo
+                t -= lo
+            elif use_clip:              # lo = 0 and levels are >= 0: only the cap
+                np.minimum(c, hi, out=t)
             elif c is not t:
                 t[...] = c
             np.multiply(t, t, out=feat[r + n:r + 2 * n])

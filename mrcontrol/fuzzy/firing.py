@@ -49,7 +49,7 @@ class RuleFiring:
             used = np.flatnonzero(cons > 0)
             terms = np.unique(cons[used]) - 1
             self._reduce.append((used, cons[used] - 1, terms,
-                                 [used[cons[used] == k + 1] for k in terms]))
+                                 [[int(i) for i in used[cons[used] == k + 1]] for k in terms]))
 
     @staticmethod
     def _grid_order(st):
@@ -118,6 +118,14 @@ class RuleFiring:
             return cons, strength[used]
         red = np.maximum if st.aggregation == "max" else np.add
         levels = np.empty((len(terms), strength.shape[1]))
+        # row by row into the output: no gathered copy of the strengths (a few
+        # rules per term, so a reduce over a gather costs more than it saves)
         for j, idx in enumerate(per_term):
-            red.reduce(strength.take(idx, axis=0), axis=0, out=levels[j])
+            out = levels[j]
+            if len(idx) == 1:
+                out[...] = strength[idx[0]]
+                continue
+            red(strength[idx[0]], strength[idx[1]], out=out)
+            for i in idx[2:]:
+                red(out, strength[i], out=out)
         return terms, levels

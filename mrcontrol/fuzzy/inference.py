@@ -317,7 +317,8 @@ class MamdaniSystem:
             choice(method, "method (with sample_points)", SAMPLED_METHODS)
         arrays, bad = self._collect(args, kwargs, nan)
         shape = arrays[0].shape
-        flat = [np.where(bad, 0.5 * sum(v.universe), a).reshape(-1)
+        any_bad = bool(bad.any())
+        flat = [(np.where(bad, 0.5 * sum(v.universe), a) if any_bad else a).reshape(-1)
                 for a, v in zip(arrays, self.inputs)]
         results = {}
         batch = self._batch_path(method) if sample_points is None else None
@@ -338,7 +339,7 @@ class MamdaniSystem:
                                              self.implication, self.aggregation, sample_points)
                     values.append(defuzz_sampled(x, f, method, mid))
         for var, val in zip(self.outputs, values):
-            val = np.where(bad.reshape(-1), np.nan, val).reshape(shape)
+            val = (np.where(bad.reshape(-1), np.nan, val) if any_bad else val).reshape(shape)
             results[var.name] = float(val) if val.ndim == 0 else val
         return results[self.outputs[0].name] if len(self.outputs) == 1 else results
 

@@ -29,9 +29,13 @@ def _trapezoid_values(x, a, ila, d, ird, out=None):
     any value beyond 0 or 1.
     """
     with np.errstate(invalid="ignore", over="ignore"):
-        mu = np.fmin((x - a) * ila, (d - x) * ird, out=out)
-    if out is None:
-        return np.clip(mu, 0.0, 1.0)        # also for 0-d input (fmin gives a scalar)
+        rise, fall = np.subtract(x, a), np.subtract(d, x)
+        if not isinstance(rise, np.ndarray):            # 0-d input: numpy scalars
+            return np.clip(np.fmin(rise * ila, fall * ird), 0.0, 1.0)
+        # in place: two temporaries in all, on batches of thousands of points
+        np.multiply(rise, ila, out=rise)
+        np.multiply(fall, ird, out=fall)
+        mu = np.fmin(rise, fall, out=rise if out is None else out)
     return np.clip(mu, 0.0, 1.0, out=mu)
 
 
