@@ -125,6 +125,11 @@ class ParameterKeys:
 def stack_rows(rows):
     """One array of shape ``(len(rows),) + batch shape`` from rows that broadcast."""
     xp = namespace(*rows)
+    if xp is np:
+        shape = getattr(rows[0], "shape", None)
+        if shape is not None and all(getattr(r, "shape", None) == shape for r in rows):
+            return np.array(rows)   # numpy's constructor: a fraction of np.stack's overhead
+        return np.array(np.broadcast_arrays(*rows))
     return xp.stack(xp.broadcast_arrays(*(xp.asarray(r) for r in rows)))
 
 

@@ -127,7 +127,7 @@ def mr_damper(model=None, *, branch=None, name="damper"):
     def outfcn(t, x, u, params):
         u = check_block_signals(name, inputs, u, t)
         xp = namespace(x, u)
-        return xp.stack([model.force_xp(x, u[0], xp.clip(u[1], 0.0, i_max))])
+        return xp.asarray(model.force_xp(x, u[0], xp.clip(u[1], 0.0, i_max)))[None, ...]
 
     reads = inputs if declared(model, "force_reads_current") else ("v_rel",)
     block = make_block(updfcn if model.state_names else None, outfcn, inputs=inputs,
@@ -238,7 +238,7 @@ def damper_inverse(model=None, i_max=None, *, branch=None, name="inverse"):
         valid = xp.isfinite(u[0])
         force = xp.where(valid, u[0], 0.0)        # no NaN or inf in the arithmetic
         current = xp.clip(model.current_xp(force, u[1], x), 0.0, i_max)
-        return xp.stack([xp.where(valid, current, np.nan)])
+        return xp.where(valid, current, np.nan)[None, ...]
 
     block = make_block(updfcn if model.state_names else None, outfcn, inputs=inputs,
                        outputs=["i_cmd"], states=model.state_names, name=name,

@@ -191,7 +191,8 @@ class BranchedDamper(DamperModel):
 
     def derivative_xp(self, state, velocity, current):
         """Branch filter ``z' = (v - z) / tau`` (array level)."""
-        return namespace(state, velocity).stack([self.branch.derivative(state[0], velocity)])
+        xp = namespace(state, velocity)
+        return xp.asarray(self.branch.derivative(state[0], velocity))[None, ...]
 
     def force_xp(self, state, velocity, current):
         """The two curves blended by the branch weight (array level)."""

@@ -13,7 +13,7 @@ private helpers ``_poly_mm`` and ``_to_mm``.
 
 import numpy as np
 
-from .._blocks import namespace
+from .._blocks import namespace, stack_rows
 from .._checks import at_most, choice, positive, real, real_array
 from ..params import QuarterCarParams
 from .branch import AccelerationBranch, BranchedDamper
@@ -164,7 +164,7 @@ class ChoiPolynomialDamper(DamperModel):
         powers = [xp.ones_like(v_mm), v_mm]
         for _ in range(5):
             powers.append(powers[-1] * v_mm)
-        lower_b, rise_b, lower_c, rise_c = _tensordot(xp, self._blend_matrix, xp.stack(powers))
+        lower_b, rise_b, lower_c, rise_c = _tensordot(xp, self._blend_matrix, stack_rows(powers))
         b = lower_b + weight * rise_b
         k = lower_c + weight * rise_c
         if self.beyond_slope:
@@ -369,6 +369,9 @@ class ChoiPolynomialDamper(DamperModel):
 
 def _tensordot(xp, matrix, stacked):
     """``matrix (4, 7)`` times ``stacked (7, ...)`` over the first axis, any namespace."""
+    if stacked.ndim == 2:                   # (7, N): no reshapes
+        out = xp.asarray(matrix) @ stacked
+        return [out[k] for k in range(matrix.shape[0])]
     rows = xp.reshape(stacked, (stacked.shape[0], -1))
     out = xp.asarray(matrix) @ rows
     return [xp.reshape(out[k], stacked.shape[1:]) for k in range(matrix.shape[0])]

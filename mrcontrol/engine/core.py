@@ -40,6 +40,9 @@ def make_functions(graph, xp):
     ``(n_outputs, N)`` arrays, one per sampled leaf).
     """
     leaves, schedule, leaf_inputs = graph.leaves, graph.schedule, graph.leaf_inputs
+    # rows of one shape into one array: numpy's constructor has a fraction of
+    # np.stack's overhead (measured 0.8 against 7.6 us for two rows of one value)
+    stack = np.array if xp is np else xp.stack
     stateful = [b for b, leaf in enumerate(leaves) if leaf.updfcn is not None]
     sampled = {b: j for j, b in enumerate(graph.sampled)}
     # Blocks whose inputs are all known at their last output call: their update
@@ -66,7 +69,7 @@ def make_functions(graph, xp):
         if not rows:
             return xp.zeros((0, zero.shape[0]))
         shape = zero.shape
-        return xp.stack([r if r.shape == shape else xp.broadcast_to(r, shape) for r in rows])
+        return stack([r if r.shape == shape else xp.broadcast_to(r, shape) for r in rows])
 
     def row(value, zero):
         # one row of the batch shape (a block's rows may be numbers or broadcast)
@@ -87,7 +90,7 @@ def make_functions(graph, xp):
                 out = leaf.outfcn(t, x[leaf.states], u_b, params)
                 if fresh is not None and b in sampled:
                     if isinstance(out, (tuple, list)):        # a block's rows
-                        out = xp.stack([row(r, zero) for r in out])
+                        out = stack([row(r, zero) for r in out])
                     out = xp.asarray(out)
                     out = out[:, None] if out.ndim == 1 else out
                     out = xp.broadcast_to(out, (leaf.block.noutputs,) + x.shape[1:])
@@ -102,7 +105,7 @@ def make_functions(graph, xp):
     def output_rows(y, u, zero, rows):
         if not rows:
             return xp.zeros((0,) + zero.shape)
-        return xp.stack([xp.broadcast_to(combine(graph.outputs[r], y, u, zero), zero.shape)
+        return stack([row(combine(graph.outputs[r], y, u, zero), zero)
                          for r in rows])
 
     def derivative(t, x, u, params, held=(), rows=None):
@@ -116,7 +119,7 @@ def make_functions(graph, xp):
             if not isinstance(dx, (tuple, list)):
                 dx = xp.reshape(dx, (leaf.block.nstates, zero.shape[0]))
             parts.extend(row(dx[k], zero) for k in range(leaf.block.nstates))
-        dx = xp.stack(parts) if parts else 0.0 * x
+        dx = stack(parts) if parts else 0.0 * x
         return dx if rows is None else (dx, output_rows(y, u, zero, rows))
 
     def outputs(t, x, u, params, rows, held=()):

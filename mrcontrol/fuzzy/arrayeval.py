@@ -79,16 +79,10 @@ class ArrayEvaluator:
         self.term_rules = [np.flatnonzero(cons == k + 1).tolist()
                            for k in range(len(st.outputs[0].terms))]
         # capped-segment groups whose terms all have rules (others contribute 0);
-        # a coefficient at rounding level of its polynomial's largest (a sum of
-        # symmetric pieces that cancel exactly, ~1e-17) is a zero, which _poly skips
-        groups = [g for g in table.groups if all(self.term_rules[k] for k in g[0])]
-
-        def clean(coef):
-            tiny = 64 * np.finfo(float).eps * max(abs(v) for v in coef)
-            return tuple(0.0 if abs(v) <= tiny else float(v) for v in coef)
-
-        self.groups = [(key, float(lo), float(hi), clean(a), clean(m))
-                       for key, lo, hi, a, m in groups]
+        # their coefficients at rounding level are zeros (centroid_table), which
+        # _poly skips
+        self.groups = [(key, float(lo), float(hi), a, m) for key, lo, hi, a, m in table.groups
+                       if all(self.term_rules[k] for k in key)]
         self.midpoint = float(table.midpoint)
 
     def __call__(self, inputs, xp=None):

@@ -101,11 +101,15 @@ class _CentroidTable:
             g = groups.setdefault((key, lo, hi), [np.zeros(4), np.zeros(4)])
             g[0] += sign * np.array(area)
             g[1] += sign * np.array(moment)
-        self.groups = [(key, lo, hi, tuple(a), tuple(m))
+        # A coefficient at rounding level of its polynomial's largest (a sum of
+        # symmetric pieces that cancel exactly, ~1e-17) is a zero.
+        self.groups = [(key, lo, hi, _clean(a), _clean(m))
                        for (key, lo, hi), (a, m) in groups.items()]
         # Two blocks (single-term and two-term levels); each writes its feature rows
-        # [min(c, lo)] (only if some lo > 0), t, t^2, t^3 into one buffer, and a single
-        # matrix product with the stacked coefficients gives area and moment.
+        # [min(c, lo)] (only if some lo > 0), t, t^2 and the t^3 of the groups that
+        # have a cubic term (a symmetric cap has none: only the terms cut by the
+        # universe's ends do) into one buffer, and a single matrix product with the
+        # stacked coefficients gives area and moment.
         self.blocks, cols, row = [], [], 0
         for size in (1, 2):
             sel = [g for g in self.groups if len(g[0]) == size]
@@ -123,12 +127,18 @@ class _CentroidTable:
             hi = np.array([g[2] for g in sel])[:, None]
             coef = np.array([[g[3] for g in sel], [g[4] for g in sel]])   # (2, G, 4)
             use_c1 = bool((lo > 0).any())
-            feats = ([0] if use_c1 else []) + [1, 2, 3]
             n = len(sel)
+            cubic = np.flatnonzero((coef[:, :, 3] != 0).any(axis=0))
+            if cubic.size == n:
+                cubic = slice(0, n)
+            elif cubic.size and (np.diff(cubic) == 1).all():
+                cubic = slice(int(cubic[0]), int(cubic[-1]) + 1)
+            n_cubic = len(range(n)[cubic]) if isinstance(cubic, slice) else cubic.size
             self.blocks.append((take, lo, hi, use_c1, bool(use_c1 or (hi < 1).any()),
-                                row, n))
-            cols.extend(coef[:, :, j] for j in feats)
-            row += n * len(feats)
+                                row, n, cubic, n_cubic))
+            cols.extend(coef[:, :, j] for j in ([0] if use_c1 else []) + [1, 2])
+            cols.append(coef[:, cubic, 3])
+            row += n * (3 if use_c1 else 2) + n_cubic
         self.coef = np.ascontiguousarray(np.concatenate(cols, axis=1))
         self.n_features = row
         self.midpoint = 0.5 * (universe[0] + universe[1])
@@ -136,7 +146,7 @@ class _CentroidTable:
     def batch(self, alpha):
         """Centroid for levels ``alpha`` of shape (n_terms, N)."""
         feat = np.empty((self.n_features, alpha.shape[1]))
-        for take, lo, hi, use_c1, use_clip, r, n in self.blocks:
+        for take, lo, hi, use_c1, use_clip, r, n, cubic, n_cubic in self.blocks:
             if use_c1:
                 c1 = feat[r:r + n]
                 r += n
@@ -154,11 +164,18 @@ class _CentroidTable:
                 np.minimum(c, hi, out=t)
             elif c is not t:
                 t[...] = c
-            np.multiply(t, t, out=feat[r + n:r + 2 * n])
-            np.multiply(feat[r + n:r + 2 * n], t, out=feat[r + 2 * n:r + 3 * n])
+            square = np.multiply(t, t, out=feat[r + n:r + 2 * n])
+            if n_cubic:         # (an index array gathers, into the buffer's rows)
+                np.multiply(square[cubic], t[cubic], out=feat[r + 2 * n:r + 2 * n + n_cubic])
         area, moment = self.coef @ feat
         empty = ~(area > 0)
         return np.where(empty, self.midpoint, moment / np.where(empty, 1.0, area))
+
+
+def _clean(coef):
+    """Coefficients with those at rounding level of the largest set to zero."""
+    tiny = 64 * np.finfo(float).eps * max(abs(float(v)) for v in coef)
+    return tuple(0.0 if abs(v) <= tiny else float(v) for v in coef)
 
 
 def centroid_table(structure):
