@@ -166,7 +166,8 @@ class MamdaniSystem:
         except (TypeError, ValueError) as exc:
             raise TypeError(f"inputs must be real numbers or arrays: {exc}") from None
         try:
-            arrays = np.broadcast_arrays(*arrays)
+            if any(a.shape != arrays[0].shape for a in arrays):
+                arrays = np.broadcast_arrays(*arrays)
         except ValueError:
             raise ValueError(f"input shapes {[a.shape for a in arrays]} do not broadcast "
                              f"(inputs {self.input_names})") from None
