@@ -172,7 +172,7 @@ def plant_dynamics(x, u, params, *, tyre="linear"):
 
 
 def _checked_call(function, label, x, u, params, tyre):
-    """``function(x, u, p, unilateral)``, stacked, after the checks; numpy results must be finite."""
+    """``function(x, u, p, unilateral)`` stacked, after the checks; finite on numpy."""
     x, u, p, unilateral, numpy = _checked(x, u, params, tyre)
     if not numpy:
         return stack_rows(function(x, u, p, unilateral))

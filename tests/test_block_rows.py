@@ -1,4 +1,4 @@
-"""Blocks written as rows (``make_block(rows=True)``): stacked for python-control, not for the engines."""
+"""Blocks written as rows (``make_block(rows=True)``): stacked for python-control only."""
 
 import control
 import numpy as np
