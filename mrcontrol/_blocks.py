@@ -47,6 +47,14 @@ attribute ``block.mrcontrol``:
     The engines call them directly and never stack and split a block's
     rows again (on a batch of 10,000, the plant's 14 outputs are 1 MB that
     numpy would copy at every evaluation).
+``derivative_outputs``
+    For a block whose state derivative is among its own outputs (a
+    mechanical block that outputs its velocities and accelerations), the
+    outputs equal to each state's derivative, in state order. The engines
+    then read the derivative from the block's last output call instead of
+    calling its update function again, when every input was known at that
+    call; :func:`mrcontrol.engine.system_graph` checks the declaration
+    against the update function at one point.
 
 Functions of a block are ``f(t, x, u, params)`` with ``x`` of shape
 ``(n_states,)`` or ``(n_states, N)`` and ``u`` of shape ``(n_inputs,)`` or
@@ -99,6 +107,7 @@ class BlockInfo:
     max_step: float | None = None
     update_rows: object = None
     output_rows: object = None
+    derivative_outputs: tuple | None = None
 
 
 class ParameterKeys:
@@ -145,7 +154,7 @@ def _stacked(function):
 
 def make_block(updfcn, outfcn, *, inputs, outputs, states=(), name, params=None,
                feedthrough=None, param_ranges=None, rebuild=None, array_api=True, key=None,
-               site=None, max_step=None, rows=False):
+               site=None, max_step=None, rows=False, derivative_outputs=None):
     """A :func:`control.nlsys` block with its :class:`BlockInfo` attached.
 
     ``feedthrough`` maps output names to the inputs they depend on directly;
@@ -154,9 +163,16 @@ def make_block(updfcn, outfcn, *, inputs, outputs, states=(), name, params=None,
     (:func:`mrcontrol._checks.block_name`): a string without dots. With
     ``rows=True``, ``updfcn`` and ``outfcn`` return sequences of rows
     (:attr:`BlockInfo.output_rows`); the block's python-control functions
-    stack them (:func:`stack_rows`).
+    stack them (:func:`stack_rows`). ``derivative_outputs`` names, in state
+    order, the outputs equal to the states' derivatives (see the module notes).
     """
     name = block_name(name)
+    if derivative_outputs is not None:
+        derivative_outputs = tuple(derivative_outputs)
+        unknown = [o for o in derivative_outputs if o not in outputs]
+        if unknown or len(derivative_outputs) != len(states):
+            raise ValueError(f"derivative_outputs of block {name!r} must name one output per "
+                             f"state ({len(states)}), got {list(derivative_outputs)}")
     update_rows = output_rows = None
     if rows:
         update_rows, output_rows = updfcn, outfcn
@@ -174,7 +190,8 @@ def make_block(updfcn, outfcn, *, inputs, outputs, states=(), name, params=None,
     sys.mrcontrol = BlockInfo(feedthrough=feedthrough, array_api=array_api,
                               param_ranges=dict(param_ranges or {}), rebuild=rebuild,
                               key=key, site=site, max_step=max_step,
-                              update_rows=update_rows, output_rows=output_rows)
+                              update_rows=update_rows, output_rows=output_rows,
+                              derivative_outputs=derivative_outputs)
     return sys
 
 

@@ -288,7 +288,7 @@ def quarter_car(params=None, name="plant", *, tyre="linear"):
         name=name, params=keys.defaults, feedthrough=_FEEDTHROUGH,
         param_ranges=keys.ranges(PARAM_RANGES),
         rebuild=lambda new: quarter_car(p, new, tyre=tyre), key=("quarter_car", tyre),
-        rows=True)
+        rows=True, derivative_outputs=("v_p", "v_s", "v_us", "a_p", "a_s", "a_us"))
 
 
 def passive_statespace(params=None, name="plant"):

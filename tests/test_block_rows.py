@@ -105,3 +105,33 @@ def test_rows_and_arrays_give_the_same_response_on_every_engine(sample_time):
         assert np.abs(numpy_run.outputs["x_s"] - reference.outputs["x_s"]).max() <= 2e-3 * scale
         assert mrcontrol.rms(numpy_run, "a_p") == pytest.approx(
             mrcontrol.rms(reference, "a_p"), rel=5e-3)
+
+
+def test_the_plant_declares_its_derivative_among_its_outputs(monkeypatch):
+    from mrcontrol.engine import graph as graph_module
+
+    loop = mrcontrol.paper_closed_loop()
+    plant = next(leaf for leaf in system_graph(loop).leaves if leaf.name == "plant")
+    assert [plant.block.output_labels[k] for k in plant.derivative_outputs] == \
+        ["v_p", "v_s", "v_us", "a_p", "a_s", "a_us"]
+    with_outputs = mrcontrol.simulate(loop, ROAD, 0.3, engine="numpy")
+    # the same loop with the plant's update function called: equal to rounding
+    monkeypatch.setattr(graph_module, "_checked_derivative_outputs", lambda *args: None)
+    called = mrcontrol.simulate(mrcontrol.paper_closed_loop(), ROAD, 0.3, engine="numpy")
+    np.testing.assert_allclose(with_outputs.outputs, called.outputs, rtol=1e-12, atol=1e-12)
+
+
+def test_a_wrong_derivative_declaration_is_an_error_that_names_the_block():
+    def updfcn(t, x, u, params):
+        return (-x[0] / 0.01,)
+
+    def outfcn(t, x, u, params):
+        return (x[0] / 0.01,)            # the sign is wrong
+
+    block = make_block(updfcn, outfcn, inputs=["u"], outputs=["rate"], states=["s"],
+                       name="lag", rows=True, derivative_outputs=["rate"], feedthrough={})
+    with pytest.raises(ValueError, match="block 'lag' declares derivative_outputs"):
+        system_graph(block)
+    with pytest.raises(ValueError, match="one output per state"):
+        make_block(updfcn, outfcn, inputs=["u"], outputs=["rate"], states=["s"], name="lag",
+                   rows=True, derivative_outputs=["rate", "rate"])

@@ -46,7 +46,8 @@ def make_functions(graph, xp):
     stateful = [b for b, leaf in enumerate(leaves) if leaf.updfcn is not None]
     sampled = {b: j for j, b in enumerate(graph.sampled)}
     # Blocks whose inputs are all known at their last output call: their update
-    # function gets the same input array (built once per evaluation, not twice).
+    # function gets the same input array (built once per evaluation, not twice),
+    # or is not called where the block declares its derivative among its outputs.
     known, complete = set(), {}
     for b, taken in schedule:
         complete[b] = all(term in known for terms in leaf_inputs[b] for term, _ in terms
@@ -85,9 +86,9 @@ def make_functions(graph, xp):
                 out = held[sampled[b]]
             else:
                 u_b = block_inputs(b, y, u, zero)
-                if inputs is not None and b in reuse:
-                    inputs[b] = u_b
                 out = leaf.outfcn(t, x[leaf.states], u_b, params)
+                if inputs is not None and b in reuse:
+                    inputs[b] = (u_b, out)
                 if fresh is not None and b in sampled:
                     if isinstance(out, (tuple, list)):        # a block's rows
                         out = stack([row(r, zero) for r in out])
@@ -114,7 +115,11 @@ def make_functions(graph, xp):
         parts = []                  # the state derivative, row by row, stacked once
         for b in stateful:
             leaf = leaves[b]
-            u_b = inputs[b] if b in inputs else block_inputs(b, y, u, zero)
+            if b in inputs and leaf.derivative_outputs is not None:
+                out = inputs[b][1]          # the derivative is among the block's outputs
+                parts.extend(row(out[k], zero) for k in leaf.derivative_outputs)
+                continue
+            u_b = inputs[b][0] if b in inputs else block_inputs(b, y, u, zero)
             dx = leaf.updfcn(t, x[leaf.states], u_b, params)
             if not isinstance(dx, (tuple, list)):
                 dx = xp.reshape(dx, (leaf.block.nstates, zero.shape[0]))

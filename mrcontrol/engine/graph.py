@@ -57,6 +57,10 @@ class Leaf:
     sample_time : float or None
         Sample time (s) of a block whose outputs are held between samples
         (:func:`mrcontrol.sampled`), ``None`` for a continuous block.
+    derivative_outputs : tuple of int or None
+        Indices of the outputs equal to the state derivative, in state order,
+        for a continuous block that declares them
+        (:attr:`mrcontrol._blocks.BlockInfo.derivative_outputs`).
     """
 
     block: object
@@ -68,6 +72,7 @@ class Leaf:
     array_api: bool
     key: object
     sample_time: float | None = None
+    derivative_outputs: tuple | None = None
 
 
 def _linear_functions(sys):
@@ -113,9 +118,28 @@ def _leaf(sys, name, start):
             ("functions", sys.updfcn, sys.outfcn)
         key = (key, tuple(sorted(sys.params)), tuple(sys.input_labels),
                tuple(sys.output_labels), sys.nstates)
+    period = sample_time(sys)
+    derivative = None
+    if info is not None and info.derivative_outputs and sys.nstates and period is None:
+        derivative = _checked_derivative_outputs(sys, name, info.derivative_outputs)
     return Leaf(block=sys, name=name, updfcn=updfcn, outfcn=outfcn, depends=depends,
                 states=slice(start, start + sys.nstates), array_api=array_api, key=key,
-                sample_time=sample_time(sys))
+                sample_time=period, derivative_outputs=derivative)
+
+
+def _checked_derivative_outputs(sys, name, names):
+    """Output indices of a block's declared state derivative, checked at one point."""
+    rows = tuple(sys.output_labels.index(o) for o in names)
+    x = 0.01 * (1.0 + np.arange(sys.nstates)) / sys.nstates
+    u = 0.1 * (1.0 + np.arange(sys.ninputs)) / max(sys.ninputs, 1)
+    params = dict(sys.params)
+    dx = np.asarray(sys.updfcn(0.0, x, u, params), dtype=float).reshape(-1)
+    out = np.asarray(sys.outfcn(0.0, x, u, params), dtype=float).reshape(-1)[list(rows)]
+    if not np.allclose(out, dx, rtol=1e-12, atol=1e-12 * max(1.0, np.abs(dx).max())):
+        raise ValueError(f"block {name!r} declares derivative_outputs {list(names)}, but its "
+                         f"update function gives {dx.tolist()} where those outputs are "
+                         f"{out.tolist()}")
+    return rows
 
 
 class _Flat:
