@@ -77,6 +77,26 @@ class Problem:
         return self.x0.shape[1]
 
 
+# glibc's malloc raises its mmap threshold, and with it (twice that) the size of
+# free memory it keeps at the top of the heap, to the largest block it has freed
+# by munmap, up to 32 MB. An evaluation of the fuzzy loop on 10,000 scenarios
+# frees a few MB of temporaries; below the threshold they made glibc shrink and
+# regrow the heap over and over (measured: 660 page faults per RK4 step, a fifth
+# of the run in the kernel, against 6 once the threshold is up). Allocating and
+# freeing one untouched 16 MB block (no page is ever touched) raises the
+# threshold once, as the program's own first large temporary would; other
+# allocators take it as one allocation.
+_PRIMER_BYTES = 16 * 2**20
+_primed = False
+
+
+def _prime_allocator():
+    global _primed
+    if not _primed:
+        np.empty(_PRIMER_BYTES // 8)          # freed at once
+        _primed = True
+
+
 def run_numpy(problem):
     """Integrate with numpy, one Python loop over the sub-steps.
 
@@ -85,6 +105,7 @@ def run_numpy(problem):
     outputs : numpy.ndarray, shape (n_rows, N, n_samples)
     states : numpy.ndarray, shape (n_states, N, n_samples), or None
     """
+    _prime_allocator()
     derivative, outputs, sample = make_functions(problem.graph, np)
     grid, rows, params, flags = problem.grid, problem.rows, problem.params, problem.sample_flags
     x = np.array(problem.x0, dtype=float)
