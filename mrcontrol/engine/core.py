@@ -65,17 +65,16 @@ def make_functions(graph, xp):
             total = value if total is None else total + value
         return zero if total is None else total
 
-    def block_inputs(b, y, u, zero):
-        rows = [combine(terms, y, u, zero) for terms in leaf_inputs[b]]
-        if not rows:
-            return xp.zeros((0, zero.shape[0]))
-        shape = zero.shape
-        return stack([r if r.shape == shape else xp.broadcast_to(r, shape) for r in rows])
-
     def row(value, zero):
         # one row of the batch shape (a block's rows may be numbers or broadcast)
         shape = getattr(value, "shape", None)
         return value if shape == zero.shape else xp.broadcast_to(xp.asarray(value), zero.shape)
+
+    def block_inputs(b, y, u, zero):
+        rows = [combine(terms, y, u, zero) for terms in leaf_inputs[b]]
+        if not rows:
+            return xp.zeros((0, zero.shape[0]))
+        return stack([row(r, zero) for r in rows])
 
     def signals(t, x, u, params, held=(), fresh=None, renew=None, inputs=None):
         zero = xp.zeros(x.shape[1:])
@@ -106,8 +105,7 @@ def make_functions(graph, xp):
     def output_rows(y, u, zero, rows):
         if not rows:
             return xp.zeros((0,) + zero.shape)
-        return stack([row(combine(graph.outputs[r], y, u, zero), zero)
-                         for r in rows])
+        return stack([row(combine(graph.outputs[r], y, u, zero), zero) for r in rows])
 
     def derivative(t, x, u, params, held=(), rows=None):
         inputs = {}
