@@ -88,10 +88,10 @@ class AccelerationBranch:
         """Weight in [0, 1] of the upper (negative-acceleration) curve.
 
         ``0.5 (1 - tanh(a_hat / a_eps))``, computed as the logistic function
-        ``1 / (1 + exp(2 a_hat / a_eps))``, the same value (to rounding) for
-        about a third of the cost of ``tanh`` on large batches; the exponent
-        is capped at 80, where the weight is below 2e-35, so that it never
-        overflows.
+        ``1 / (1 + exp(2 a_hat / a_eps))``: the same value (to rounding), and an
+        exponential costs about a third of a ``tanh`` on large batches
+        (``benchmarks/numpy_costs.py``). The exponent is capped at 80, where the
+        weight is below 2e-35, so that it never overflows.
         """
         xp = namespace(z, velocity)
         exponent = xp.minimum((velocity - z) * (2.0 / (self.tau * self.a_eps)), 80.0)
