@@ -40,8 +40,9 @@ def engine_response(system, spec, y, x, *, multi_trace, inputs=None):
     """A :class:`control.TimeResponseData` from an engine run (private helper)."""
     labels = [system.output_labels[r] for r in spec["rows"]]
     time = spec["grid"].time
-    bad = ~np.isfinite(y)
-    if bad.any():
+    # a sum is finite when every value is (one pass, no mask of the whole
+    # result); only where it is not (or overflows) are the values searched
+    if not np.isfinite(np.sum(y)) and (bad := ~np.isfinite(y)).any():
         col = int(np.argmax(bad.any(axis=(0, 1))))          # the earliest time
         rows_bad, traces = np.nonzero(bad[:, :, col])
         where = f" in scenario {traces[0]}" if multi_trace else ""
@@ -52,13 +53,20 @@ def engine_response(system, spec, y, x, *, multi_trace, inputs=None):
             "check the parameters and inputs, or reduce step")
     if not multi_trace:
         y, x = y[:, 0], (None if x is None else x[:, 0])
+    # python-control's constructor copies its arrays (np.array); the engine's are
+    # fresh and the caller's alone, so the response is checked and built on the
+    # first sample and then given the whole arrays (the copy of 10,000
+    # scenarios of 4 s took 1.2-1.9 s, and doubled the memory they need)
+    first = (slice(None),) * (y.ndim - 1) + (slice(0, 1),)
     response = control.TimeResponseData(
-        time, y, x, inputs, output_labels=labels,
+        time[:1], y[first], None if x is None else x[first],
+        None if inputs is None else inputs[..., :1], output_labels=labels,
         input_labels=list(system.input_labels) if inputs is not None else None,
         state_labels=system.state_labels if x is not None else None, sysname=system.name,
         title=f"Road response of {system.name} (engine: {spec['engine']})",
         return_x=x is not None, multi_trace=multi_trace, issiso=False,
         trace_labels=[f"scenario {k}" for k in range(y.shape[1])] if multi_trace else None)
+    response.t, response.y, response.x, response.u = time, y, x, inputs
     response.engine = spec["engine"]
     return response
 

@@ -153,3 +153,35 @@ def test_the_worker_count_follows_its_environment_variable(monkeypatch):
             prep.workers()
     monkeypatch.delenv(prep.WORKERS_VARIABLE)
     assert prep.workers() >= 1
+
+
+# -- the rows layout, with each block's outputs stored once per evaluation ----------------
+
+@pytest.mark.parametrize("sample_time", [None, 1e-3])
+def test_the_rows_layout_computes_what_the_numpy_engine_does(sample_time):
+    # from backends.ROWS_FROM scenarios on, JAX carries the state as rows and stores
+    # each block's outputs through a conditional (make_functions(materialize=True))
+    from mrcontrol.engine.backends import ROWS_FROM
+
+    n = ROWS_FROM + 3
+    loop = mrcontrol.paper_closed_loop(sample_time=sample_time)
+    params = {"plant_m_s": np.linspace(300.0, 400.0, n),
+              "controller_force_scale": np.linspace(1000.0, 2000.0, n)}
+    runs = [mrcontrol.simulate_batch(loop, ROAD, 0.2, engine=engine, params=params,
+                                     outputs=["a_p", "x_p", "F_MR"])
+            for engine in ("numpy", "jax")]
+    # the same arithmetic in two namespaces: equal to rounding
+    np.testing.assert_allclose(runs[1].outputs, runs[0].outputs, rtol=1e-9, atol=1e-9)
+
+
+def test_stored_outputs_are_nan_only_at_a_time_that_is_not_finite():
+    import jax.numpy as jnp
+
+    from mrcontrol.engine.core import _stored_outputs
+
+    stored = _stored_outputs(jnp)
+    out = [jnp.arange(3.0), 2.0]
+    kept = stored(jnp.asarray(0.5), out)
+    np.testing.assert_array_equal(kept[0], out[0])
+    assert float(kept[1]) == 2.0
+    assert np.isnan(np.asarray(stored(jnp.asarray(np.inf), out)[0])).all()

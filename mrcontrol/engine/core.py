@@ -27,7 +27,7 @@ import numpy as np
 __all__ = ["make_functions", "TimeGrid", "rk4_step", "sample_flags", "sample_instants"]
 
 
-def make_functions(graph, xp):
+def make_functions(graph, xp, materialize=False):
     """``(derivative, outputs, sample)`` of a system graph for the namespace ``xp``.
 
     ``derivative(t, x, u, params, held=(), rows=None)`` and ``outputs(t, x,
@@ -38,8 +38,24 @@ def make_functions(graph, xp):
     outputs at the start of a step without evaluating the loop again;
     ``sample(t, x, u, params)`` computes those outputs afresh (a tuple of
     ``(n_outputs, N)`` arrays, one per sampled leaf).
+
+    With ``materialize`` (JAX only), each block's outputs are computed once per
+    evaluation and stored, as the numpy engine does. XLA's fusion on a CPU
+    copies an elementwise producer into every fusion that consumes it, so a
+    block output read by several others was computed again in each: in the
+    paper's fuzzy loop the whole controller (about 250 operations per point)
+    ran four times per stage. A conditional is a boundary that XLA does not
+    fuse across, so each block's outputs pass through one, ``lax.cond`` on
+    ``isfinite(t)``, whose other branch (never taken: the engines' times are
+    finite) gives NaN outputs. At 1,024 scenarios per chunk this halved the
+    elementwise operations of the compiled loop and took the fuzzy loop from
+    0.70 to 0.39 ms per scenario (measured in one window); for a few scenarios
+    the conditionals' fixed cost is larger than what they save (N = 1: 16 ms
+    without them, 23 ms with), and the JAX engine passes it for its rows
+    layout only (``backends.ROWS_FROM`` scenarios and more).
     """
     leaves, schedule, leaf_inputs = graph.leaves, graph.schedule, graph.leaf_inputs
+    stored = _stored_outputs(xp) if materialize else None
     # rows of one shape into one array: numpy's constructor has a fraction of
     # np.stack's overhead (measured 0.8 against 7.6 us for two rows of one value)
     stack = np.array if xp is np else xp.stack
@@ -86,6 +102,8 @@ def make_functions(graph, xp):
             else:
                 u_b = block_inputs(b, y, u, zero)
                 out = leaf.outfcn(t, x[leaf.states], u_b, params)
+                if stored is not None:
+                    out = stored(t, out)
                 if inputs is not None and b in reuse:
                     inputs[b] = (u_b, out)
                 if fresh is not None and b in sampled:
@@ -143,6 +161,19 @@ def make_functions(graph, xp):
         return tuple(fresh[b] for b in graph.sampled)
 
     return derivative, outputs, sample
+
+
+def _stored_outputs(xp):
+    """``stored(t, out)``: ``out`` passed through a conditional (see :func:`make_functions`)."""
+    import jax
+
+    def nan(out):
+        return jax.tree_util.tree_map(lambda v: xp.full_like(v, xp.nan), out)
+
+    def stored(t, out):
+        return jax.lax.cond(xp.isfinite(t), lambda o: o, nan, out)
+
+    return stored
 
 
 def rk4_step(derivative, x, t0, h, stage, params, held=(), rows=None):

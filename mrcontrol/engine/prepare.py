@@ -399,28 +399,49 @@ def run_problem(spec, run):
     alone while its shape is not compiled yet, so it is compiled once.
 
     Returns ``(outputs, states)`` of shapes ``(n_rows, N, n_samples)`` and
-    ``(n_states, N, n_samples)`` (or ``None``).
+    ``(n_states, N, n_samples)`` (or ``None``): the arrays of a single chunk
+    as ``run`` returned them (when writable), or else the chunks copied into
+    one pair of arrays as each chunk ends.
     """
-    parts = problems(spec)
-    results = []
+    n, parts = spec["n"], problems(spec)
+    joined = _Joined(n)
     count = workers() if spec["engine"] == "jax" else 1
     if count == 1:
-        results = [(start, stop, run(problem)) for start, stop, problem in parts]
+        for start, stop, problem in parts:
+            joined.add(start, stop, run(problem))
     else:
         with ThreadPoolExecutor(count) as pool:
-            pending = collections.deque()
+            pending, started = collections.deque(), 0
             for start, stop, problem in parts:
                 if len(pending) >= count:
-                    results.append(_finished(pending.popleft()))
+                    joined.add(*_finished(pending.popleft()))
                 pending.append((start, stop, pool.submit(run, problem)))
-                if len(results) + len(pending) == 1 and not is_warm(problem):
-                    results.append(_finished(pending.popleft()))    # compiles the shape
-            results.extend(_finished(item) for item in pending)
-    ys = [y[:, :stop - start] for start, stop, (y, _) in results]
-    xs = [None if x is None else x[:, :stop - start] for start, stop, (_, x) in results]
-    y = np.concatenate(ys, axis=1)
-    x = None if xs[0] is None else np.concatenate(xs, axis=1)
-    return y, x
+                started += 1
+                if started == 1 and not is_warm(problem):
+                    joined.add(*_finished(pending.popleft()))       # compiles the shape
+            for item in pending:
+                joined.add(*_finished(item))
+    return joined.y, joined.x
+
+
+class _Joined:
+    """The chunks' results in one pair of arrays, filled as the chunks end."""
+
+    def __init__(self, n):
+        self.n, self.y, self.x = n, None, None
+
+    def add(self, start, stop, result):
+        y, x = result
+        if (start == 0 and stop == self.n and y.shape[1] == self.n and y.flags.writeable
+                and (x is None or x.flags.writeable)):
+            self.y, self.x = y, x       # one chunk, writable (JAX's are views of its buffers)
+            return
+        if self.y is None:
+            self.y = np.empty((y.shape[0], self.n, y.shape[2]))
+            self.x = None if x is None else np.empty((x.shape[0], self.n, x.shape[2]))
+        self.y[:, start:stop] = y[:, :stop - start]
+        if x is not None:
+            self.x[:, start:stop] = x[:, :stop - start]
 
 
 def _finished(item):
