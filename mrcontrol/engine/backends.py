@@ -199,6 +199,8 @@ def jax_function(graph, rows, return_x, layout="rows"):
     With ``layout="rows"`` the state is carried as a tuple of ``(N,)`` rows,
     not one ``(n, N)`` array, which XLA fuses better for many scenarios; for
     a few scenarios the stacked layout's loop has less overhead.
+    The rows layout also stores each block's outputs once per evaluation
+    (``materialize`` of :func:`~mrcontrol.engine.core.make_functions`).
 
     Sampled leaves (:func:`mrcontrol.sampled`) keep their held outputs in the
     loop carry; a sub-step whose ``flags`` are set renews them

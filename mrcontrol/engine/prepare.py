@@ -10,6 +10,7 @@ the memory the results will need.
 from __future__ import annotations
 
 import collections
+import itertools
 import math
 import numbers
 import os
@@ -406,7 +407,9 @@ def run_problem(spec, run):
     n, parts = spec["n"], problems(spec)
     joined = _Joined(n)
     count = workers() if spec["engine"] == "jax" else 1
-    if count == 1:
+    first, second = next(parts), next(parts, None)
+    parts = itertools.chain([first], [] if second is None else [second], parts)
+    if count == 1 or second is None:            # (one chunk runs on this thread)
         for start, stop, problem in parts:
             joined.add(start, stop, run(problem))
     else:
