@@ -13,7 +13,7 @@ Part 2 (memory). Metrics-only studies of 2,000 and 100,000 scenarios
 (passive car, ISO C, 0.2 s scenarios, chunks of 1,024), each in a fresh
 process, in-process (the client simulates too: the worst case) or, with
 ``--distributed``, on 2 workers; it prints the peak resident memory of that
-process (``resource.getrusage``) and the table's size. With sizes below
+process (``VmHWM`` of ``/proc/self/status``, Linux) and the table's size. With sizes below
 100,000 (``--memory-sizes 2000 16000``) it extrapolates the peak to 100,000
 scenarios from the growth between the sizes, and says so.
 
@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import resource
 import subprocess
 import sys
 import time
@@ -98,6 +97,18 @@ def speed(seeds, chunk_size):
     return rows
 
 
+def _peak_kib():
+    """This process's peak resident memory (KiB): ``VmHWM`` of ``/proc/self/status``.
+
+    Not ``getrusage``'s ``ru_maxrss``: on Linux a child started by fork and exec
+    keeps its parent's at the fork, so a child of a parent that had run part 1
+    reported the parent's memory, not its own.
+    """
+    with open("/proc/self/status") as status:
+        line = next(line for line in status if line.startswith("VmHWM:"))
+    return int(line.split()[1])
+
+
 def _memory_child(scenarios, chunk_size, distributed):
     """Run one memory study in this (fresh) process and print JSON."""
     spec = memory_spec(scenarios)
@@ -108,9 +119,9 @@ def _memory_child(scenarios, chunk_size, distributed):
         cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                dashboard_address=None, silence_logs=40)
         client = Client(cluster)
-    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    before = _peak_kib()
     seconds, table = _timed(spec, chunk_size, client)
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    peak = _peak_kib()
     if client is not None:
         client.close()
         cluster.close()

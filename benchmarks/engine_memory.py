@@ -1,10 +1,10 @@
 """Peak memory of a large batch: 10,000 scenarios of 20 s of the paper's fuzzy loop.
 
 Each engine runs in a fresh process, which prints its peak resident memory
-(``ru_maxrss``) before the batch (imports, JAX's runtime) and after it, the
+(``VmHWM`` of ``/proc/self/status``) before the batch (imports, JAX's runtime) and after it, the
 size of the result (``outputs=``, sampled every ``dt``), and the time. The
 default is one output (``a_p``) at the default ``dt`` of 1 ms, each scenario
-with its own body mass and controller gain. Linux (``ru_maxrss`` in KiB).
+with its own body mass and controller gain. Linux only.
 
     python benchmarks/engine_memory.py                    # JAX, 10,000 x 20 s
     python benchmarks/engine_memory.py --engines numpy    # about 3 minutes
@@ -19,22 +19,25 @@ import subprocess
 import sys
 
 _CHILD = r"""
-import json, resource, sys, time, warnings
+import json, sys, time, warnings
 import numpy as np
 import mrcontrol
 warnings.simplefilter("ignore")
+def peak_gib():       # not ru_maxrss, which a child keeps from its parent at the fork
+    with open("/proc/self/status") as status:
+        return int(next(l for l in status if l.startswith("VmHWM:")).split()[1]) / 2**20
 engine, n, duration, outputs = sys.argv[1], int(sys.argv[2]), float(sys.argv[3]), sys.argv[4:]
 loop, road = mrcontrol.paper_closed_loop(), mrcontrol.paper_step()
 params = {"plant_m_s": np.linspace(300.0, 400.0, n),
           "controller_force_scale": np.linspace(750.0, 2250.0, n)}
 mrcontrol.simulate_batch(loop, road, 0.01, engine=engine, params=params, outputs=outputs)
-before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+before = peak_gib()
 start = time.perf_counter()
 batch = mrcontrol.simulate_batch(loop, road, duration, engine=engine, params=params,
                                  outputs=outputs)
 seconds = time.perf_counter() - start
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-print(json.dumps({"before": before / 2**20, "peak": peak / 2**20,
+peak = peak_gib()
+print(json.dumps({"before": before, "peak": peak,
                   "result": batch.y.nbytes / 2**30, "seconds": seconds}))
 """
 
