@@ -31,6 +31,21 @@ def test_chunks_are_joined_in_scenario_order(monkeypatch):
     np.testing.assert_allclose(x, x_one, rtol=1e-12, atol=1e-15)
 
 
+def test_a_single_chunk_is_not_copied():
+    spec = prep.prepare(LOOP, ROAD, 0.05, params={"controller_c_sky": GAINS},
+                        outputs=["a_p"], return_x=True, engine="numpy")
+    result = (np.zeros((1, 5, 51)), np.zeros((LOOP.nstates, 5, 51)))
+    y, x = prep.run_problem(spec, lambda problem: result)
+    assert y is result[0] and x is result[1]
+    # a read-only result (JAX's are views of its buffers) is copied
+    frozen = tuple(np.array(a) for a in result)
+    for a in frozen:
+        a.flags.writeable = False
+    y, x = prep.run_problem(spec, lambda problem: frozen)
+    assert y.flags.writeable and x.flags.writeable
+    assert not np.shares_memory(y, frozen[0]) and not np.shares_memory(x, frozen[1])
+
+
 def test_a_response_holds_the_engine_result_itself():
     batch = mrcontrol.simulate_batch(LOOP, ROAD, 0.1, engine="numpy",
                                      params={"controller_c_sky": GAINS},
@@ -81,7 +96,7 @@ def test_values_whose_sum_overflows_are_finite():
     assert np.isinf(np.sum(response.y)) and np.isfinite(response.y).all()
 
 
-@pytest.mark.parametrize("n_samples", [1, 5, 32, 70])
+@pytest.mark.parametrize("n_samples", [1, 5, 32, 64, 70])
 def test_the_numpy_recorder_keeps_every_sample_in_place(n_samples):
     from mrcontrol.engine.backends import _Recorder
 

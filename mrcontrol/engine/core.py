@@ -47,9 +47,10 @@ def make_functions(graph, xp, materialize=False):
     ran four times per stage. A conditional is a boundary that XLA does not
     fuse across, so each block's outputs pass through one, ``lax.cond`` on
     ``isfinite(t)``, whose other branch (never taken: the engines' times are
-    finite) gives NaN outputs. At 1,024 scenarios per chunk this halved the
-    elementwise operations of the compiled loop and took the fuzzy loop from
-    0.70 to 0.39 ms per scenario (measured in one window); for a few scenarios
+    finite) gives NaN outputs (integer outputs unchanged). At 1,024 scenarios
+    per chunk this halved the elementwise operations of the compiled loop and
+    took the fuzzy loop from 0.70 to 0.39 ms per scenario (measured in one
+    window); for a few scenarios
     the conditionals' fixed cost is larger than what they save (N = 1: 16 ms
     without them, 23 ms with), and the JAX engine passes it for its rows
     layout only (``backends.ROWS_FROM`` scenarios and more).
@@ -167,8 +168,12 @@ def _stored_outputs(xp):
     """``stored(t, out)``: ``out`` passed through a conditional (see :func:`make_functions`)."""
     import jax
 
+    def nan_like(value):
+        value = xp.asarray(value)
+        return xp.full_like(value, xp.nan) if xp.issubdtype(value.dtype, xp.inexact) else value
+
     def nan(out):
-        return jax.tree_util.tree_map(lambda v: xp.full_like(v, xp.nan), out)
+        return jax.tree_util.tree_map(nan_like, out)
 
     def stored(t, out):
         return jax.lax.cond(xp.isfinite(t), lambda o: o, nan, out)

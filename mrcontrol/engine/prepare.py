@@ -10,7 +10,6 @@ the memory the results will need.
 from __future__ import annotations
 
 import collections
-import itertools
 import math
 import numbers
 import os
@@ -336,18 +335,24 @@ def _chunks(n, per_scenario, stage_points, largest, parallel=1):
     return [(start, min(start + size, n)) for start in range(0, n, size)], size
 
 
+def _chunk_plan(spec):
+    """``(chunks, size)`` of a spec: the ``(start, stop)`` of each chunk, and their size."""
+    grid = spec["grid"]
+    per_scenario = any(isinstance(s, list) for s in spec["sources"].values())
+    jax = spec["engine"] == "jax"
+    return _chunks(spec["n"], per_scenario, 3 * grid.steps.size + grid.time.size,
+                   _JAX_CHUNK if jax else None, workers() if jax else 1)
+
+
 def problems(spec):
     """The problem of each chunk of scenarios, inputs sampled: ``(start, stop, problem)``.
 
     Chunks are padded to one size (repeating their last scenario), so a
     compiled engine sees one shape.
     """
-    grid, n, labels = spec["grid"], spec["n"], spec["labels"]
+    grid, labels = spec["grid"], spec["labels"]
     stage_times = grid.stage_times()
-    per_scenario = any(isinstance(s, list) for s in spec["sources"].values())
-    jax = spec["engine"] == "jax"
-    chunks, size = _chunks(n, per_scenario, stage_times.size + grid.time.size,
-                           _JAX_CHUNK if jax else None, workers() if jax else 1)
+    chunks, size = _chunk_plan(spec)
     for start, stop in chunks:
         pad = size - (stop - start)
 
@@ -404,12 +409,10 @@ def run_problem(spec, run):
     as ``run`` returned them (when writable), or else the chunks copied into
     one pair of arrays as each chunk ends.
     """
-    n, parts = spec["n"], problems(spec)
-    joined = _Joined(n)
+    joined = _Joined(spec["n"])
     count = workers() if spec["engine"] == "jax" else 1
-    first, second = next(parts), next(parts, None)
-    parts = itertools.chain([first], [] if second is None else [second], parts)
-    if count == 1 or second is None:            # (one chunk runs on this thread)
+    parts = problems(spec)              # each chunk's inputs sampled when it is reached
+    if count == 1 or len(_chunk_plan(spec)[0]) == 1:    # (one chunk: on this thread)
         for start, stop, problem in parts:
             joined.add(start, stop, run(problem))
     else:
@@ -422,8 +425,8 @@ def run_problem(spec, run):
                 started += 1
                 if started == 1 and not is_warm(problem):
                     joined.add(*_finished(pending.popleft()))       # compiles the shape
-            for item in pending:
-                joined.add(*_finished(item))
+            while pending:              # (a result is released once it is copied)
+                joined.add(*_finished(pending.popleft()))
     return joined.y, joined.x
 
 
