@@ -50,10 +50,10 @@ def make_functions(graph, xp, materialize=False):
     finite) gives NaN outputs (integer outputs unchanged). At 1,024 scenarios
     per chunk this halved the elementwise operations of the compiled loop and
     took the fuzzy loop from 0.70 to 0.39 ms per scenario (measured in one
-    window); for a few scenarios
-    the conditionals' fixed cost is larger than what they save (N = 1: 16 ms
-    without them, 23 ms with), and the JAX engine passes it for its rows
-    layout only (``backends.ROWS_FROM`` scenarios and more).
+    window); for a few scenarios the conditionals' fixed cost is larger than
+    what they save (N = 1: 16 ms without them, 23 ms with), and the JAX engine
+    passes it for its rows layout only (``backends.ROWS_FROM`` scenarios and
+    more).
     """
     leaves, schedule, leaf_inputs = graph.leaves, graph.schedule, graph.leaf_inputs
     stored = _stored_outputs(xp) if materialize else None
