@@ -56,7 +56,8 @@ def engine_response(system, spec, y, x, *, multi_trace, inputs=None):
     # python-control's constructor copies its arrays (np.array); the engine's are
     # fresh and the caller's alone, so the response is checked and built on the
     # first sample and then given the whole arrays (the copy of 10,000
-    # scenarios of 4 s took 1.2-1.9 s, and doubled the memory they need)
+    # scenarios of 4 s took 1.8-2.6 s after a JAX run, benchmarks/engine_costs.py,
+    # and doubled the memory they need)
     first = (slice(None),) * (y.ndim - 1) + (slice(0, 1),)
     response = control.TimeResponseData(
         time[:1], y[first], None if x is None else x[first],

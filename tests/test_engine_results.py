@@ -95,13 +95,3 @@ def test_values_whose_sum_overflows_are_finite():
     response = mrcontrol.simulate(_blowing_up(0.0, 1e308), ROAD, 0.1, engine="numpy")
     assert np.isinf(np.sum(response.y)) and np.isfinite(response.y).all()
 
-
-@pytest.mark.parametrize("n_samples", [1, 5, 32, 64, 70])
-def test_the_numpy_recorder_keeps_every_sample_in_place(n_samples):
-    from mrcontrol.engine.backends import _Recorder
-
-    samples = np.arange(n_samples * 6, dtype=float).reshape(n_samples, 2, 3)
-    recorder = _Recorder(2, 3, n_samples)
-    for sample in samples:
-        recorder.add(sample)
-    np.testing.assert_array_equal(recorder.out, np.moveaxis(samples, 0, -1))

@@ -97,33 +97,6 @@ def _prime_allocator():
         _primed = True
 
 
-class _Recorder:
-    """Samples ``(n, N)`` into an ``(n, N, n_samples)`` array, written a block at a time.
-
-    A sample written into its place touches every value's cache line (one
-    strided write per value); a block of consecutive samples is written as runs
-    of adjacent values (measured 0.47 against 0.68 s for 4,001 samples of 4
-    outputs of 10,000 scenarios), and the result keeps python-control's layout,
-    in which a metric over time reads contiguous values (an RMS of a
-    time-major array took 6 times as long).
-    """
-
-    BLOCK = 32
-
-    def __init__(self, n, size, n_samples):
-        self.out = np.empty((n, size, n_samples))
-        self._block = np.empty((min(self.BLOCK, n_samples), n, size))
-        self._start = self._count = 0
-
-    def add(self, sample):
-        self._block[self._count] = sample
-        self._count += 1
-        if self._count == len(self._block) or self._start + self._count == self.out.shape[2]:
-            stop = self._start + self._count
-            self.out[:, :, self._start:stop] = np.moveaxis(self._block[:self._count], 0, -1)
-            self._start, self._count = stop, 0
-
-
 def run_numpy(problem):
     """Integrate with numpy, one Python loop over the sub-steps.
 
@@ -137,12 +110,12 @@ def run_numpy(problem):
     grid, rows, params, flags = problem.grid, problem.rows, problem.params, problem.sample_flags
     x = np.array(problem.x0, dtype=float)
     n_samples = grid.time.size
-    y = _Recorder(len(rows), problem.size, n_samples)
-    xs = _Recorder(x.shape[0], problem.size, n_samples) if problem.return_x else None
+    y = np.empty((len(rows), problem.size, n_samples))
+    xs = np.empty((x.shape[0], problem.size, n_samples)) if problem.return_x else None
     held = sample(0.0, x, list(problem.sample_inputs[0]), params)
     for s in range(n_samples - 1):
         if xs is not None:
-            xs.add(x)
+            xs[:, :, s] = x
         for j in range(grid.shape[1]):
             h = float(grid.steps[s, j])
             if h <= 0 and j:
@@ -151,18 +124,18 @@ def run_numpy(problem):
             # the outputs at the interval's start come from the first stage of its
             # first step (which starts there, on the sample's inputs)
             if j == 0:
-                x, y_start = rk4_step(derivative, x, float(grid.starts[s, j]), h, stage,
-                                      params, held, rows)
-                y.add(y_start)
+                x, y[:, :, s] = rk4_step(derivative, x, float(grid.starts[s, j]), h, stage,
+                                         params, held, rows)
             else:
                 x = rk4_step(derivative, x, float(grid.starts[s, j]), h, stage, params, held)
             if flags[s, j].any():
                 held = sample(float(grid.ends[s, j]), x, list(stage[2]), params, held,
                               tuple(bool(f) for f in flags[s, j]))
-    y.add(outputs(float(grid.time[-1]), x, list(problem.sample_inputs[-1]), params, rows, held))
+    y[:, :, -1] = outputs(float(grid.time[-1]), x, list(problem.sample_inputs[-1]), params,
+                          rows, held)
     if xs is not None:
-        xs.add(x)
-    return y.out, None if xs is None else xs.out
+        xs[:, :, -1] = x
+    return y, xs
 
 
 _COMPILED = {}
@@ -180,7 +153,7 @@ _RK4_B = (1 / 6, 1 / 3, 1 / 3, 1 / 6)
 _RK4_STAGE_INPUT = (0, 1, 1, 2)
 
 
-def jax_function(graph, rows, return_x, layout="rows"):
+def jax_function(graph, rows, return_x, layout="rows", materialize=None):
     """The (uncompiled) JAX function of a graph: ``run(x0, params, grid arrays, inputs)``.
 
     ``run(x0, params, time, starts, steps, ends, flags, stage_inputs,
@@ -200,7 +173,8 @@ def jax_function(graph, rows, return_x, layout="rows"):
     not one ``(n, N)`` array, which XLA fuses better for many scenarios; for
     a few scenarios the stacked layout's loop has less overhead.
     The rows layout also stores each block's outputs once per evaluation
-    (``materialize`` of :func:`~mrcontrol.engine.core.make_functions`).
+    (``materialize`` of :func:`~mrcontrol.engine.core.make_functions`; pass
+    ``materialize`` to choose, as ``benchmarks/engine_costs.py`` does).
 
     Sampled leaves (:func:`mrcontrol.sampled`) keep their held outputs in the
     loop carry; a sub-step whose ``flags`` are set renews them
@@ -209,7 +183,8 @@ def jax_function(graph, rows, return_x, layout="rows"):
     import jax
     import jax.numpy as jnp
 
-    derivative, outputs, sample = make_functions(graph, jnp, materialize=layout == "rows")
+    materialize = layout == "rows" if materialize is None else materialize
+    derivative, outputs, sample = make_functions(graph, jnp, materialize=materialize)
     n = graph.nstates
     tree_map = jax.tree_util.tree_map
     coef_a, coef_b = jnp.asarray(_RK4_A), jnp.asarray(_RK4_B)

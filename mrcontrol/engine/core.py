@@ -43,17 +43,16 @@ def make_functions(graph, xp, materialize=False):
     evaluation and stored, as the numpy engine does. XLA's fusion on a CPU
     copies an elementwise producer into every fusion that consumes it, so a
     block output read by several others was computed again in each: in the
-    paper's fuzzy loop the whole controller (about 250 operations per point)
-    ran four times per stage. A conditional is a boundary that XLA does not
-    fuse across, so each block's outputs pass through one, ``lax.cond`` on
-    ``isfinite(t)``, whose other branch (never taken: the engines' times are
-    finite) gives NaN outputs (integer outputs unchanged). At 1,024 scenarios
-    per chunk this halved the elementwise operations of the compiled loop and
-    took the fuzzy loop from 0.70 to 0.39 ms per scenario (measured in one
-    window); for a few scenarios the conditionals' fixed cost is larger than
-    what they save (N = 1: 16 ms without them, 23 ms with), and the JAX engine
-    passes it for its rows layout only (``backends.ROWS_FROM`` scenarios and
-    more).
+    paper's fuzzy loop the whole controller ran in four fused loops per stage.
+    A conditional is a boundary that XLA does not fuse across, so each block's
+    outputs pass through one, ``lax.cond`` on ``isfinite(t)``, whose other
+    branch (never taken: the engines' times are finite) gives NaN outputs
+    (integer outputs unchanged). On a chunk of 512 scenarios this halves the
+    elementwise operations of the compiled loop (2,402 to 1,212) and took the
+    fuzzy loop from 1.37 to 0.90 ms per scenario on one thread; for a single
+    scenario it saved nothing measurable, and the JAX engine passes it for
+    its rows layout only (``backends.ROWS_FROM`` scenarios and more).
+    ``benchmarks/engine_costs.py`` prints these figures.
     """
     leaves, schedule, leaf_inputs = graph.leaves, graph.schedule, graph.leaf_inputs
     stored = _stored_outputs(xp) if materialize else None
