@@ -48,7 +48,7 @@ def main(argv=None):
         f"sampled at {1 / args.sample_time:g} Hz"
     print(f"{args.n} scenarios of {args.duration:g} s, ISO 8608 class {args.road_class} at "
           f"{args.speed:g} m/s, the paper's fuzzy loop ({ecu}); engines available: "
-          f"{', '.join(mrcontrol.available_engines())}")
+          f"{', '.join(mrcontrol.engine.available_engines())}")
 
     start = time.perf_counter()
     roads = [mrcontrol.iso8608_road(args.road_class, args.speed, args.speed * args.duration,

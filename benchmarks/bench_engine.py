@@ -30,13 +30,13 @@ import time
 import numpy as np
 
 import mrcontrol
-from mrcontrol.engine.prepare import workers
+from mrcontrol.config import jax_workers
 
 METRICS = ("a_p", "a_s", "x_p", "seat_travel")
 
 
 def _loops(sampled):
-    damper = mrcontrol.paper_damper()
+    damper = mrcontrol.paper.paper_damper()
     loops = {
         "paper fuzzy": (mrcontrol.paper_closed_loop(), "controller_force_scale", 1500.0),
         "skyhook": (mrcontrol.closed_loop(mrcontrol.skyhook(4000.0), damper=damper),
@@ -71,9 +71,9 @@ def main(argv=None):
     parser.add_argument("--repeat", type=int, default=3,
                         help="warm JAX calls timed per row; the best is printed (default 3)")
     args = parser.parse_args(argv)
-    road, duration = mrcontrol.paper_step(), mrcontrol.PAPER_DURATION
-    print(f"engines available: {', '.join(mrcontrol.available_engines())}; default step "
-          f"{1e3 * mrcontrol.DEFAULT_STEP:g} ms; JAX chunks on {workers()} threads; "
+    road, duration = mrcontrol.paper_step(), mrcontrol.paper.PAPER_DURATION
+    print(f"engines available: {', '.join(mrcontrol.engine.available_engines())}; default step "
+          f"{1e3 * mrcontrol.config.defaults['engine.step']:g} ms; JAX chunks on {jax_workers()} threads; "
           f"warm JAX: best of {max(1, args.repeat)}")
     print(f"{'loop':13s} {'engine':15s} {'N':>6s} {'first s':>9s} {'s/scenario':>11s} "
           f"{'speed-up':>9s} {'max metric diff':>16s}")

@@ -32,8 +32,8 @@ import time
 
 import mrcontrol
 from mrcontrol.studies import run_study
-from mrcontrol.study_plan import study_chunks
-from mrcontrol.study_spec import StudySpec
+from mrcontrol.studies.plan import study_chunks
+from mrcontrol.studies.spec import StudySpec
 
 SPEED_METRICS = ("rms:a_p", "rms:a_s", "travel_rms", "tyre_load_ratio")
 

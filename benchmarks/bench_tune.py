@@ -26,7 +26,7 @@ def main():
                                 ("gradient", {"maxiter": 30})):
             start = time.perf_counter()
             result = mrcontrol.tune(factory(), bounds, mrcontrol.paper_step(),
-                                    mrcontrol.PAPER_DURATION, damper=mrcontrol.paper_damper(),
+                                    mrcontrol.paper.PAPER_DURATION, damper=mrcontrol.paper.paper_damper(),
                                     method=method, seed=0,
                                     step=mrcontrol.paper.TUNING_STEP, **options)
             cost = time.perf_counter() - start

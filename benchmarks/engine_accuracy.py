@@ -41,7 +41,7 @@ def main(argv=None):
     print(f"{'controller':16s} {'road':5s} " + " ".join(f"{m:>12s}" for m in METRICS))
     for name in names:
         loop = mrcontrol.closed_loop(mrcontrol.make_controller(name),
-                                     damper=mrcontrol.paper_damper())
+                                     damper=mrcontrol.paper.paper_damper())
         for road_name, road in roads.items():
             reference = mrcontrol.simulate(loop, road, 4.0, engine="python-control",
                                            solve_ivp_kwargs={"rtol": 1e-8, "atol": 1e-10})

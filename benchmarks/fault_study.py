@@ -2,7 +2,7 @@
 
 Every controller of :data:`mrcontrol.CONTROLLERS` (the passive car aside: it
 has no sensors, driver or MR damper) is wired with the paper's damper
-(:func:`mrcontrol.paper_damper`) and the default fail-safe
+(:func:`mrcontrol.paper.paper_damper`) and the default fail-safe
 (:func:`mrcontrol.failsafe`), once fault-free and once with each fault of
 :data:`FAULTS`, and simulated on the paper's step (:func:`mrcontrol.paper_step`)
 and on an ISO 8608 class C road (:func:`mrcontrol.iso8608_road`, 20 m/s,
@@ -111,8 +111,8 @@ def run_controller(name, duration, *, engine=None):
         if site == "sensor" and signal is None:
             continue
         fault = [] if factory is None else [factory(
-            signal, SCALES[mrcontrol.SIGNAL_DESCRIPTIONS[signal][1]] if signal else 0.0)]
-        loop = mrcontrol.closed_loop(controller, damper=mrcontrol.paper_damper(),
+            signal, SCALES[mrcontrol.model.SIGNAL_DESCRIPTIONS[signal][1]] if signal else 0.0)]
+        loop = mrcontrol.closed_loop(controller, damper=mrcontrol.paper.paper_damper(),
                                      faults=fault, failsafe=mrcontrol.failsafe())
         try:
             response = mrcontrol.simulate_batch(loop, roads, duration, engine=engine,
@@ -184,7 +184,7 @@ def main(argv=None):
         else [n.strip() for n in args.controllers.split(",") if n.strip()]
     start = time.perf_counter()
     print(f"fault study: {len(names)} controller(s) x {len(FAULTS)} faults, paper damper "
-          f"{mrcontrol.paper_damper()!r}, fail-safe {mrcontrol.failsafe().params}, "
+          f"{mrcontrol.paper.paper_damper()!r}, fail-safe {mrcontrol.failsafe().params}, "
           f"{args.duration:g} s, faults from t = {FAULT_START:g} s", file=sys.stderr)
     try:
         study = run_study(names, args.duration, engine=args.engine, progress=sys.stderr)

@@ -2,7 +2,7 @@
 
 Every argument and output path is checked before any simulation starts,
 including the memory the results will need (the engines' guard,
-:data:`mrcontrol.engine.prepare.MAX_RESULT_BYTES`). A usage error is one
+``mrcontrol.config.defaults["engine.max_result_bytes"]``). A usage error is one
 line on stderr, ``mrcontrol <command>: <message>``, and exit status 2; an
 interrupt exits with 130. ``paper`` and ``compare`` print the damper and
 the controller design they use before their table (on stderr with
@@ -22,7 +22,7 @@ __all__ = ["main"]
 #: Dampers of ``mrcontrol compare --damper``: ``"default"``, the default damper
 #: of the Python API (``ChoiPolynomialDamper()``, which ``mrcontrol.compare``
 #: and ``closed_loop`` use) and so of the CLI too; ``"paper"``,
-#: ``mrcontrol.paper_damper()``, which reproduces Table 3 (``mrcontrol paper``
+#: ``mrcontrol.paper.paper_damper()``, which reproduces Table 3 (``mrcontrol paper``
 #: always uses it); ``"viscous"``, the earlier name of ``"default"``.
 DAMPERS = ("default", "paper", "viscous")
 
@@ -86,8 +86,8 @@ def _print_setup(damper, controllers, to_stderr):
 
 
 def _simulate_roads(systems):
+    from .engine.simulation import simulate
     from .paper.scenario import PAPER_DT, PAPER_DURATION, paper_bump, paper_step
-    from .simulation import simulate
 
     return {road_name: {label: simulate(system, road, PAPER_DURATION, dt=PAPER_DT)
                         for label, system in systems.items()}
@@ -100,8 +100,8 @@ def _write_plots(directory, runs):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .analysis import plot_transmissibility, transmissibility
-    from .plotting import plot_responses
+    from .analysis.linear import plot_transmissibility, transmissibility
+    from .analysis.plotting import plot_responses
 
     directory.mkdir(parents=True, exist_ok=True)
     written = []
@@ -121,10 +121,10 @@ def _write_plots(directory, runs):
 
 
 def _paper(args):
-    from .paper.controller import paper_controller
+    from .controllers.paper_fuzzy import paper_controller
+    from .model.plant import quarter_car
     from .paper.scenario import paper_closed_loop, paper_damper
     from .paper.table import PAPER_TABLE3, paper_table, paper_table_json
-    from .plant import quarter_car
 
     plots = _check_output_directory(args.plots, "--plots") if args.plots else None
     controller = paper_controller()
@@ -151,11 +151,11 @@ def _paper(args):
 
 
 def _compare(args):
-    from .closedloop import closed_loop
-    from .comparison import compare
     from .controllers.registry import CONTROLLERS, make_controller
     from .damper.choi import ChoiPolynomialDamper
+    from .loop.closedloop import closed_loop
     from .paper.scenario import PAPER_DT, paper_bump, paper_damper, paper_step
+    from .studies.comparison import compare
 
     names = [n.strip() for n in args.controllers.split(",") if n.strip()]
     if not names:
@@ -194,7 +194,7 @@ def _parser():
     from . import __version__
     from .controllers.registry import CONTROLLERS
     from .paper.designs import TUNING_SETUPS
-    from .studies import add_study_parser
+    from .studies.run import add_study_parser
 
     parser = _Parser(prog="mrcontrol",
                      description="Semi-active MR-damper suspensions on python-control.")
@@ -212,7 +212,7 @@ def _parser():
     cmp.add_argument("--damper", choices=DAMPERS, default="default",
                      help="'default': ChoiPolynomialDamper(), the default damper of "
                           "mrcontrol.compare() and closed_loop(); 'paper': "
-                          "mrcontrol.paper_damper(), which reproduces Table 3 (as "
+                          "mrcontrol.paper.paper_damper(), which reproduces Table 3 (as "
                           "'mrcontrol paper' does); 'viscous': same as 'default'")
     cmp.add_argument("--json", action="store_true", help="print the table as JSON")
     cmp.set_defaults(func=_compare)

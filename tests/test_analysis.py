@@ -2,13 +2,8 @@ import control
 import numpy as np
 import pytest
 
-from mrcontrol import (
-    QuarterCarParams,
-    passive_modes,
-    plot_transmissibility,
-    transmissibility,
-    undamped_natural_frequencies,
-)
+from mrcontrol import QuarterCarParams, passive_modes, plot_transmissibility, transmissibility
+from mrcontrol.analysis import undamped_natural_frequencies
 
 
 def test_modes_of_the_paper_car():

@@ -5,14 +5,14 @@ import numpy as np
 import pytest
 
 import mrcontrol
-from mrcontrol._blocks import block_info, make_block, namespace
+from mrcontrol.blocks import block_info, make_block, namespace
 from mrcontrol.engine import system_graph
 
 # the plant's unused outputs in the hand-wired loop
 pytestmark = pytest.mark.filterwarnings("ignore:Unused output")
 
 ROAD = mrcontrol.step(0.05, 0.1)
-DAMPER = mrcontrol.paper_damper()
+DAMPER = mrcontrol.paper.paper_damper()
 
 
 def _lagged_skyhook(rows, name="ctl"):
@@ -42,8 +42,8 @@ def _loop(rows, sample_time=None):
         controller = mrcontrol.sampled(controller, sample_time)
     branch = mrcontrol.damper.loop_branch(DAMPER)
     blocks = [mrcontrol.quarter_car(), controller,
-              mrcontrol.damper_inverse(DAMPER, branch=branch),
-              mrcontrol.current_driver(), mrcontrol.mr_damper(DAMPER, branch=branch)]
+              mrcontrol.damper.damper_inverse(DAMPER, branch=branch),
+              mrcontrol.damper.current_driver(), mrcontrol.damper.mr_damper(DAMPER, branch=branch)]
     return control.interconnect(
         blocks, connections=[
             ["ctl.v_s", "plant.v_s"], ["inverse.F_desired", "ctl.F_desired"],
@@ -83,12 +83,12 @@ def test_the_plant_is_written_as_rows():
     assert len(values) == plant.noutputs
     np.testing.assert_array_equal(np.stack(values), plant.outfcn(0.0, x, u, plant.params))
     np.testing.assert_array_equal(np.stack(values),
-                                  mrcontrol.plant_outputs(x, u, mrcontrol.QuarterCarParams()))
+                                  mrcontrol.model.plant_outputs(x, u, mrcontrol.QuarterCarParams()))
 
 
 @pytest.mark.parametrize("sample_time", [None, 1e-3])
 def test_rows_and_arrays_give_the_same_response_on_every_engine(sample_time):
-    engines = [e for e in ("numpy", "jax") if e in mrcontrol.available_engines()]
+    engines = [e for e in ("numpy", "jax") if e in mrcontrol.engine.available_engines()]
     for engine in engines:
         as_rows = mrcontrol.simulate(_loop(True, sample_time), ROAD, 0.3, engine=engine)
         as_arrays = mrcontrol.simulate(_loop(False, sample_time), ROAD, 0.3, engine=engine)

@@ -18,7 +18,7 @@ def no_simulation(monkeypatch):
     def refuse(*args, **kwargs):
         pytest.fail("a simulation ran before the arguments were checked")
 
-    for module in (mrcontrol.simulation, mrcontrol.paper.table, mrcontrol.comparison):
+    for module in (mrcontrol.engine.simulation, mrcontrol.paper.table, mrcontrol.studies.comparison):
         monkeypatch.setattr(module, "simulate", refuse)
 
 
@@ -92,14 +92,14 @@ def test_compare_prints_the_damper_and_the_designs(capsys):
                  "--damper", "paper"]) == 0
     captured = capsys.readouterr()
     assert set(json.loads(captured.out)["values"]) == {"passive", "skyhook"}
-    assert f"damper: {mrcontrol.paper_damper()!r}" in captured.err
+    assert f"damper: {mrcontrol.paper.paper_damper()!r}" in captured.err
 
 
 def test_cli_compare_and_the_python_api_give_the_same_numbers(capsys):
     assert main(["compare", "--controllers", "skyhook", "--duration", "0.5", "--json"]) == 0
     cli = json.loads(capsys.readouterr().out)["values"]["skyhook"]
     api = mrcontrol.compare(["skyhook"], mrcontrol.paper_step(), 0.5,
-                            dt=mrcontrol.PAPER_DT).table.values["skyhook"]
+                            dt=mrcontrol.paper.PAPER_DT).table.values["skyhook"]
     for metric, value in cli.items():
         assert value == pytest.approx(api[metric], rel=1e-12), metric
 
@@ -110,13 +110,13 @@ def test_paper_prints_its_damper_and_controller(capsys, monkeypatch):
     def table(semi_active="paper", params=None, responses=None):
         calls.append(semi_active)
         values = {key: 1.0 for key in mrcontrol.paper.PAPER_METRICS}
-        return mrcontrol.PerformanceTable({"passive": values, "semi_active": values},
+        return mrcontrol.metrics.PerformanceTable({"passive": values, "semi_active": values},
                                           baseline="passive")
 
     monkeypatch.setattr(mrcontrol.paper.table, "paper_table", table)
     assert main(["paper"]) == 0
     out = capsys.readouterr().out
-    assert out.startswith(f"damper: {mrcontrol.paper_damper()!r}\n")
+    assert out.startswith(f"damper: {mrcontrol.paper.paper_damper()!r}\n")
     assert "controller fuzzy (paper_controller): vs_scale=0.5, vrel_scale=1, " \
            "force_scale=1500" in out
     # The loop it tabulates has that damper and design.

@@ -9,25 +9,27 @@ import pytest
 import scipy.signal
 
 from mrcontrol import (
-    COMFORT_REACTIONS,
     QuarterCarParams,
-    apply_weighting,
     bump,
-    comfort_reaction,
     crest_factor,
-    damper_power,
-    iso2631_weighting,
     mtvv,
     quarter_car,
-    running_rms,
     simulate,
-    static_tyre_load,
     tyre_load_ratio,
-    tyre_off_ground_time,
     vdv,
     weighted_rms,
 )
-from mrcontrol.comfort import _weighting_sos
+from mrcontrol.metrics import (
+    COMFORT_REACTIONS,
+    apply_weighting,
+    comfort_reaction,
+    damper_power,
+    iso2631_weighting,
+    running_rms,
+    static_tyre_load,
+    tyre_off_ground_time,
+)
+from mrcontrol.metrics.weighting import _weighting_sos
 
 # ISO 2631-1:1997 Table 3, weighting factors x 1000 at the nominal one-third-octave
 # frequencies, as transcribed in public code (Wk and Wd 0.1-400 Hz, Wf 0.02-4 Hz; the

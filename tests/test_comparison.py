@@ -5,17 +5,9 @@ import numpy as np
 import pytest
 
 import mrcontrol
-from mrcontrol import (
-    Comparison,
-    closed_loop,
-    compare,
-    plot_comparison,
-    plot_improvements,
-    rms,
-    skyhook,
-    tune,
-)
+from mrcontrol import closed_loop, compare, rms, skyhook, tune
 from mrcontrol.cli import main
+from mrcontrol.studies import Comparison, plot_comparison, plot_improvements
 
 SHORT_STEP = mrcontrol.step(0.1, 0.2)
 
@@ -101,7 +93,7 @@ def test_compare_reports_the_time_off_the_ground_by_default(result):
     assert result.table.metrics[-1] == "tyre_off_ground_time"
     assert set(result.off_ground) == set(result.table.columns)
     for name, resp in result.responses.items():
-        assert result.off_ground[name] == mrcontrol.tyre_off_ground_time(resp)
+        assert result.off_ground[name] == mrcontrol.metrics.tyre_off_ground_time(resp)
     assert "suspension_travel" in result.table.metrics      # the former rows stay
 
 
@@ -126,7 +118,7 @@ def test_compare_takes_registry_names_and_never_hides_a_lift_off():
 
 
 def test_a_zero_baseline_gives_no_percentage():
-    table = mrcontrol.comparison._Table(
+    table = mrcontrol.studies.comparison._Table(
         {"passive": {"off": 0.0, "a": 2.0}, "x": {"off": 0.1, "a": 1.0},
          "y": {"off": 0.0, "a": 2.0}}, baseline="passive")
     assert table.improvement("y") == {"off": 0.0, "a": 0.0}
@@ -139,7 +131,7 @@ def test_compare_on_roads_tabulates_classes_and_speeds():
     with pytest.warns(UserWarning, match="passive .* on class E at 30 m/s"):
         frame = mrcontrol.compare_on_roads(["passive"], ("A", "E"), (10, 30), 2.6)
     assert list(frame.columns) == ["controller", "road_class", "speed", "seed",
-                                   *mrcontrol.ROAD_METRICS]
+                                   *mrcontrol.studies.ROAD_METRICS]
     assert len(frame) == 4 and set(frame["road_class"]) == {"A", "E"}
     a = frame[frame.road_class == "A"].reset_index()
     e = frame[frame.road_class == "E"].reset_index()

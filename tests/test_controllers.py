@@ -11,14 +11,13 @@ from mrcontrol import (
     groundhook,
     hybrid_skyhook_groundhook,
     lqr_controller,
-    lqr_gains,
     make_controller,
     pid_controller,
     sh_add,
     simulate,
     skyhook,
-    skyhook_on_off,
 )
+from mrcontrol.controllers import lqr_gains, skyhook_on_off
 
 RNG = np.random.default_rng(3)
 SIGNALS = {name: RNG.normal(scale=scale, size=400) for name, scale in
@@ -146,7 +145,7 @@ EARLY = {"step": mrcontrol.step(0.1, 0.05), "bump": mrcontrol.bump(0.1, 2.0, 10.
 @pytest.mark.parametrize("road", list(EARLY))
 @pytest.mark.parametrize("name", list(CONTROLLERS))
 def test_every_controller_runs_in_the_closed_loop(name, road):
-    loop = closed_loop(make_controller(name), damper=mrcontrol.paper_damper())
+    loop = closed_loop(make_controller(name), damper=mrcontrol.paper.paper_damper())
     # Every law runs in the loop on the default engine (finiteness is checked
     # by simulate itself) ...
     resp = simulate(loop, EARLY[road], 0.4)

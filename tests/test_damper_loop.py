@@ -4,7 +4,6 @@ import control as ct
 import numpy as np
 import pytest
 
-from mrcontrol.closedloop import mr_quarter_car
 from mrcontrol.damper import (
     BOUC_WEN_SOLVER_SETTINGS,
     AccelerationBranch,
@@ -14,9 +13,10 @@ from mrcontrol.damper import (
     damper_inverse,
     mr_damper,
 )
-from mrcontrol.plant import quarter_car
+from mrcontrol.engine.simulation import simulate
+from mrcontrol.loop.closedloop import mr_quarter_car
+from mrcontrol.model.plant import quarter_car
 from mrcontrol.roads import bump, step
-from mrcontrol.simulation import simulate
 
 # The paper's 0.1 m step and a 0.1 m, 2 m bump at 10 m/s, applied early
 # (t0 = 0.05 s) and simulated for 0.5 s to keep the suite fast: the largest

@@ -7,18 +7,9 @@ import numpy as np
 import pytest
 
 import mrcontrol
-from mrcontrol import (
-    ChoiPolynomialDamper,
-    DamperModel,
-    SpencerBoucWen,
-    closed_loop,
-    damper_inverse,
-    mr_damper,
-    simulate,
-    skyhook,
-)
-from mrcontrol._blocks import block_info, namespace
-from mrcontrol.damper import AccelerationBranch
+from mrcontrol import ChoiPolynomialDamper, SpencerBoucWen, closed_loop, simulate, skyhook
+from mrcontrol.blocks import block_info, namespace
+from mrcontrol.damper import AccelerationBranch, DamperModel, damper_inverse, mr_damper
 
 
 class HeatedBingham(DamperModel):
@@ -155,9 +146,9 @@ def test_a_static_users_model_and_a_current_controller():
     free = (i > 1e-6) & (i < 2.0 - 1e-6)
     assert free.sum() > 100 and np.max(np.abs(f - fd)[free]) < 1e-6
     # A current controller needs no inverse.
-    on_off = simulate(closed_loop(mrcontrol.skyhook_on_off(), damper=HeatedBingham()), ROAD,
+    on_off = simulate(closed_loop(mrcontrol.controllers.skyhook_on_off(), damper=HeatedBingham()), ROAD,
                       0.4, engine="numpy")
-    assert "inverse" not in [s.name for s in closed_loop(mrcontrol.skyhook_on_off(),
+    assert "inverse" not in [s.name for s in closed_loop(mrcontrol.controllers.skyhook_on_off(),
                                                          damper=HeatedBingham()).syslist]
     assert np.ptp(on_off.outputs["i"]) == 2.0
 
@@ -171,7 +162,7 @@ def test_closed_loop_pairs_a_damper_only_with_its_own_inverse():
 
     with pytest.raises(ValueError, match="damper: .*offers no inverse"):
         closed_loop(skyhook(), damper=NoInverse())
-    closed_loop(mrcontrol.skyhook_on_off(), damper=NoInverse())     # a current law: fine
+    closed_loop(mrcontrol.controllers.skyhook_on_off(), damper=NoInverse())     # a current law: fine
     # A damper block without a model cannot be paired silently ...
     plain = control.nlsys(None, lambda t, x, u, p: [1000.0 * u[0]], inputs=["v_rel", "i"],
                           outputs=["F_MR"], name="damper")

@@ -6,7 +6,7 @@ import pytest
 
 import mrcontrol
 from mrcontrol import closed_loop, rms, simulate, simulate_batch, skyhook
-from mrcontrol._blocks import make_block, namespace
+from mrcontrol.blocks import make_block, namespace
 from mrcontrol.engine import AlgebraicLoopError, system_graph
 from mrcontrol.engine.backends import _COMPILED
 
@@ -15,7 +15,7 @@ jax = pytest.importorskip("jax")
 STEP = mrcontrol.step(0.05, 0.1)
 # A step between two grid points (1 ms steps): the grid must be cut there.
 OFF_GRID = mrcontrol.step(0.05, 0.10013)
-DAMPER = mrcontrol.paper_damper()
+DAMPER = mrcontrol.paper.paper_damper()
 
 
 def _reference(system, road, duration, **kwargs):
@@ -46,8 +46,8 @@ def _user_wired():
     """Plant, the user's controller, inverse, driver and damper wired by hand."""
     branch = mrcontrol.damper.loop_branch(DAMPER)
     blocks = [mrcontrol.quarter_car(), _my_controller(),
-              mrcontrol.damper_inverse(DAMPER, branch=branch),
-              mrcontrol.current_driver(), mrcontrol.mr_damper(DAMPER, branch=branch)]
+              mrcontrol.damper.damper_inverse(DAMPER, branch=branch),
+              mrcontrol.damper.current_driver(), mrcontrol.damper.mr_damper(DAMPER, branch=branch)]
     return control.interconnect(
         blocks, connections=[
             ["my_controller.v_s", "plant.v_s"], ["my_controller.v_rel", "plant.v_rel"],
@@ -170,7 +170,7 @@ def test_a_numpy_only_block_runs_on_numpy_and_is_refused_by_jax():
 def test_compiled_code_is_reused_for_a_rebuilt_loop_and_new_values():
     simulate(closed_loop(skyhook(), damper=DAMPER), STEP, 0.2, engine="jax")
     count = len(_COMPILED)
-    rebuilt = closed_loop(skyhook(5000.0), damper=mrcontrol.paper_damper())
+    rebuilt = closed_loop(skyhook(5000.0), damper=mrcontrol.paper.paper_damper())
     simulate(rebuilt, mrcontrol.bump(0.02, 1.0, 10.0, 0.05), 0.2, engine="jax",
              params={"plant_m_s": 420.0})
     assert len(_COMPILED) == count

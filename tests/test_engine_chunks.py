@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 
 import mrcontrol
-from mrcontrol import batch as batch_module
+from mrcontrol.engine import batch as batch_module
 from mrcontrol.engine import prepare as prep
 
 jax = pytest.importorskip("jax")
 
-LOOP = mrcontrol.closed_loop(mrcontrol.skyhook(4000.0), damper=mrcontrol.paper_damper())
+LOOP = mrcontrol.closed_loop(mrcontrol.skyhook(4000.0), damper=mrcontrol.paper.paper_damper())
 ROAD = mrcontrol.step(0.05, 0.1)
 
 
@@ -29,7 +29,7 @@ def test_chunk_sizes(n, parallel, expected):
 
 
 def _batch(n, monkeypatch, count):
-    monkeypatch.setattr(prep, "workers", lambda: count)
+    monkeypatch.setitem(mrcontrol.config.defaults, "engine.jax_workers", count)
     monkeypatch.setattr(prep, "_PARALLEL_MIN", 2)
     gains = np.linspace(1000.0, 5000.0, n)
     return mrcontrol.simulate_batch(LOOP, ROAD, 0.2, engine="jax", outputs=["a_p", "x_p"],
@@ -57,7 +57,7 @@ def test_concurrent_chunks_equal_one_chunk(monkeypatch):
 
 
 def test_an_error_in_a_concurrent_chunk_reaches_the_caller(monkeypatch):
-    monkeypatch.setattr(prep, "workers", lambda: 2)
+    monkeypatch.setitem(mrcontrol.config.defaults, "engine.jax_workers", 2)
     monkeypatch.setattr(prep, "_PARALLEL_MIN", 1)
     spec = prep.prepare(LOOP, ROAD, 0.05, n=4, engine="jax")
 
@@ -81,18 +81,18 @@ def _step(system, dt=None):
 def test_the_default_step_is_one_millisecond_or_what_a_block_declares():
     from mrcontrol.damper import AccelerationBranch
 
-    assert mrcontrol.DEFAULT_STEP == 1e-3
+    assert mrcontrol.config.defaults["engine.step"] == 1e-3
     assert _step(mrcontrol.paper_closed_loop()) == 1e-3
-    assert _step(mrcontrol.closed_loop(mrcontrol.skyhook_on_off())) == mrcontrol.ON_OFF_STEP
-    assert _step(mrcontrol.closed_loop(mrcontrol.add_controller())) == mrcontrol.ON_OFF_STEP
-    assert _step(mrcontrol.closed_loop(mrcontrol.sh_add())) == mrcontrol.SH_ADD_STEP
+    assert _step(mrcontrol.closed_loop(mrcontrol.controllers.skyhook_on_off())) == mrcontrol.controllers.ON_OFF_STEP
+    assert _step(mrcontrol.closed_loop(mrcontrol.add_controller())) == mrcontrol.controllers.ON_OFF_STEP
+    assert _step(mrcontrol.closed_loop(mrcontrol.sh_add())) == mrcontrol.controllers.SH_ADD_STEP
     # first-order lags declare their time constant: the branch filter (in the
     # damper and in the inverse), a lagged driver, fast sensors, the PID's filter
-    fast = mrcontrol.mr_damper(branch=AccelerationBranch(tau=2.5e-4))
+    fast = mrcontrol.damper.mr_damper(branch=AccelerationBranch(tau=2.5e-4))
     assert _step(mrcontrol.mr_quarter_car(damper=fast)) == 2.5e-4
-    assert _step(mrcontrol.damper_inverse(branch=AccelerationBranch(tau=3e-4))) == 3e-4
-    assert _step(mrcontrol.current_driver(time_constant=4e-4)) == 4e-4
-    assert _step(mrcontrol.sensors(["v_s"], bandwidth=1000.0)) == pytest.approx(
+    assert _step(mrcontrol.damper.damper_inverse(branch=AccelerationBranch(tau=3e-4))) == 3e-4
+    assert _step(mrcontrol.damper.current_driver(time_constant=4e-4)) == 4e-4
+    assert _step(mrcontrol.loop.sensors(["v_s"], bandwidth=1000.0)) == pytest.approx(
         1 / (2000 * np.pi))
     assert _step(mrcontrol.pid_controller(derivative_tau=6e-4)) == 6e-4
 
@@ -113,7 +113,7 @@ def test_a_stiff_filter_is_stable_without_a_step_argument():
     # (peak 1.313 against 1.314 m/s) and x_s within 3e-4 of its peak (measured).
     from mrcontrol.damper import AccelerationBranch
 
-    car = mrcontrol.mr_quarter_car(damper=mrcontrol.mr_damper(
+    car = mrcontrol.mr_quarter_car(damper=mrcontrol.damper.mr_damper(
         branch=AccelerationBranch(tau=2.5e-4)))
     kwargs = {"inputs": {"i_cmd": 1.0}}
     # (LSODA, a stiff solver, at rtol 1e-6: within 6e-6 of x_s at rtol 1e-8)
@@ -129,7 +129,7 @@ def test_a_stiff_filter_is_stable_without_a_step_argument():
 
 
 def test_a_damper_model_declares_a_bad_max_step():
-    class Bad(mrcontrol.DamperModel):
+    class Bad(mrcontrol.damper.DamperModel):
         """A viscous model that declares a negative step."""
 
         i_max, max_step = 2.0, -1.0
@@ -141,18 +141,40 @@ def test_a_damper_model_declares_a_bad_max_step():
             return 1000.0 * (1.0 + current) * velocity
 
     with pytest.raises(ValueError, match="max_step"):
-        mrcontrol.mr_damper(Bad())
+        mrcontrol.damper.mr_damper(Bad())
 
 
 def test_the_worker_count_follows_its_environment_variable(monkeypatch):
-    monkeypatch.setenv(prep.WORKERS_VARIABLE, "3")
-    assert prep.workers() == 3
+    config = mrcontrol.config
+    monkeypatch.setenv(config.WORKERS_VARIABLE, "3")
+    assert config.jax_workers() == 3
     for bad in ("0", "-1", "two", "1.5"):
-        monkeypatch.setenv(prep.WORKERS_VARIABLE, bad)
+        monkeypatch.setenv(config.WORKERS_VARIABLE, bad)
         with pytest.raises(ValueError, match="MRCONTROL_JAX_WORKERS"):
-            prep.workers()
-    monkeypatch.delenv(prep.WORKERS_VARIABLE)
-    assert prep.workers() >= 1
+            config.jax_workers()
+    monkeypatch.delenv(config.WORKERS_VARIABLE)
+    assert config.jax_workers() >= 1
+    monkeypatch.setitem(config.defaults, "engine.jax_workers", 2)
+    monkeypatch.setenv(config.WORKERS_VARIABLE, "3")
+    assert config.jax_workers() == 2                # a set default wins over the variable
+
+
+def test_set_defaults_checks_and_reset_restores():
+    config = mrcontrol.config
+    try:
+        config.set_defaults("engine", step=5e-4, jax_chunk=256)
+        assert config.defaults["engine.step"] == 5e-4
+        assert mrcontrol.engine.prepare.default_step(mrcontrol.quarter_car()) == 5e-4
+        with pytest.raises(ValueError, match="step must be a finite number > 0"):
+            config.set_defaults("engine", step=-1.0)
+        with pytest.raises(ValueError, match="unknown default 'stepp'.*step, max_result_bytes"):
+            config.set_defaults("engine", stepp=1e-3)
+        with pytest.raises(ValueError, match="module must be one of 'engine'"):
+            config.set_defaults("enigne", step=1e-3)
+        assert config.defaults["engine.step"] == 5e-4     # a refused call changes nothing
+    finally:
+        config.reset_defaults()
+    assert config.defaults["engine.step"] == 1e-3 and config.defaults["engine.jax_chunk"] == 1024
 
 
 # -- the rows layout, with each block's outputs stored once per evaluation ----------------

@@ -7,7 +7,7 @@ import pytest
 import mrcontrol
 from mrcontrol.engine import prepare as prep
 
-LOOP = mrcontrol.closed_loop(mrcontrol.skyhook(4000.0), damper=mrcontrol.paper_damper())
+LOOP = mrcontrol.closed_loop(mrcontrol.skyhook(4000.0), damper=mrcontrol.paper.paper_damper())
 ROAD = mrcontrol.step(0.05, 0.02)
 GAINS = np.linspace(1000.0, 5000.0, 5)
 

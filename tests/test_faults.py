@@ -1,10 +1,10 @@
-"""Fault blocks (mrcontrol.faults) and the fail-safe command block (mrcontrol.failsafe).
+"""Fault blocks (mrcontrol.loop.faults) and the fail-safe command block (mrcontrol.failsafe).
 
 Each block is checked on its own: its functions called directly with numpy
 1-D and batched 2-D arrays and under ``jax.jit`` (float64 through
 ``jax.enable_x64``), its values against closed forms, its feedthrough
 declaration against what its output actually depends on, and its
-:class:`~mrcontrol._blocks.BlockInfo`. Only ``test_failsafe_in_a_quarter_car``
+:class:`~mrcontrol.blocks.BlockInfo`. Only ``test_failsafe_in_a_quarter_car``
 wires a loop, by hand, from the plant, damper and driver blocks.
 """
 
@@ -15,10 +15,10 @@ import control
 import numpy as np
 import pytest
 
-from mrcontrol import faults
-from mrcontrol._blocks import block_info
-from mrcontrol._checks import real_array
-from mrcontrol.safety import TIME_CONSTANT, failsafe  # not the package attribute
+from mrcontrol.blocks import block_info
+from mrcontrol.blocks.checks import real_array
+from mrcontrol.loop import faults
+from mrcontrol.loop.safety import TIME_CONSTANT, failsafe  # not the package attribute
 
 # One factory per block variant; times chosen so that t = 0.5 s is healthy
 # and t = 1.5 s is inside the fault for every switched block.
@@ -439,7 +439,8 @@ def test_current_faults_in_a_hand_wired_quarter_car():
     Depends only on the signal names of ``quarter_car``, ``mr_damper`` and
     ``current_driver``, not on ``closed_loop``.
     """
-    from mrcontrol import current_driver, mr_damper, quarter_car
+    from mrcontrol import quarter_car
+    from mrcontrol.damper import current_driver, mr_damper
 
     system = control.interconnect(
         [quarter_car(), mr_damper(), current_driver(), failsafe(),
@@ -498,7 +499,7 @@ _CLEAN = {}          # fault-free runs by controller, shared by the parametrized
 
 def _loop(controller, fault_list, failsafe_block=True):
     return mrcontrol.closed_loop(mrcontrol.make_controller(controller),
-                                 damper=mrcontrol.paper_damper(), faults=fault_list,
+                                 damper=mrcontrol.paper.paper_damper(), faults=fault_list,
                                  failsafe=mrcontrol.failsafe() if failsafe_block else None)
 
 
@@ -573,8 +574,8 @@ def test_failsafe_engages_on_a_nan_dropout_and_the_flag_shows_it(controller, eng
     held = current[np.searchsorted(time, 0.1) - 1]
     np.testing.assert_allclose(current[(time >= 0.1) & (time < 0.148)], held, atol=0.05)
     np.testing.assert_array_equal(current[(time > 0.151) & (time < 0.2)],
-                                  mrcontrol.DEFAULT_SAFE_CURRENT)
-    assert not np.all(current[time > 0.21] == mrcontrol.DEFAULT_SAFE_CURRENT)   # recovered
+                                  mrcontrol.loop.DEFAULT_SAFE_CURRENT)
+    assert not np.all(current[time > 0.21] == mrcontrol.loop.DEFAULT_SAFE_CURRENT)   # recovered
 
 
 def test_a_stateful_controller_recovers_after_a_dead_sensor():

@@ -7,11 +7,11 @@ import pytest
 import mrcontrol
 from mrcontrol import (
     closed_loop,
-    plot_loop_transmissibility,
     random_road_transmissibility,
     stepped_sine_transmissibility,
     transmissibility,
 )
+from mrcontrol.analysis import plot_loop_transmissibility
 
 FREQUENCIES = np.geomspace(0.5, 20.0, 10)
 OUTPUTS = ["x_p", "a_p", "x_us"]
@@ -44,7 +44,7 @@ def test_stepped_sine_of_the_passive_car_is_its_linear_transmissibility(passive_
 
 
 def test_semi_active_gain_depends_on_the_amplitude():
-    loop = closed_loop(mrcontrol.skyhook(), damper=mrcontrol.paper_damper())
+    loop = closed_loop(mrcontrol.skyhook(), damper=mrcontrol.paper.paper_damper())
     body = mrcontrol.passive_modes()[0].natural_frequency          # 1.67 Hz, sprung mass
     f = [body, 3.0]
     small = stepped_sine_transmissibility(loop, f, 0.002, settle_time=6.0)
@@ -81,7 +81,7 @@ def test_plot_over_the_linear_transmissibility(passive_frd):
     assert np.allclose(lines[1].get_xdata(), FREQUENCIES)
     assert "(-)" in cplt.axes[0, 0].get_ylabel()
     assert "(1/s^2)" in cplt.axes[0, 1].get_ylabel()          # a_p / x_r apart
-    assert lines[1].get_color() == mrcontrol.controller_color("simulated passive")
+    assert lines[1].get_color() == mrcontrol.analysis.controller_color("simulated passive")
     phased = plot_loop_transmissibility({"passive": passive_frd}, output="x_p", phase=True)
     assert phased.axes.shape == (2, 1) and phased.axes[1, 0].get_ylabel() == "phase (deg)"
 

@@ -6,7 +6,8 @@ import time
 import numpy as np
 import pytest
 
-from mrcontrol import ISO8608_CLASSES, iso8608_psd, iso8608_road, measured_road
+from mrcontrol import iso8608_road, measured_road
+from mrcontrol.roads import ISO8608_CLASSES, iso8608_psd
 
 OCTAVES = [(0.05, 0.1), (0.1, 0.2), (0.2, 0.4), (0.4, 0.8), (0.8, 1.6), (1.0, 2.0)]
 

@@ -4,7 +4,8 @@ import control
 import numpy as np
 import pytest
 
-from mrcontrol import PerformanceTable, improvement_percent, peak, quarter_car, rms, simulate, step
+from mrcontrol import peak, quarter_car, rms, simulate, step
+from mrcontrol.metrics import PerformanceTable, improvement_percent
 
 
 def test_rms_and_peak_of_samples():

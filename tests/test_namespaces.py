@@ -1,124 +1,149 @@
-"""Namespaces: the root exports the modelling API; fuzzy, damper and paper stay namespaced.
+"""The house: layered subpackages, a small root, no import cycle, no private name shared.
 
-Names that left the root (or ``mrcontrol.fuzzy``) still resolve, with a
-``DeprecationWarning`` that names their new place; the deprecated modules
-``mrcontrol.designs`` and ``mrcontrol.fuzzy.paper`` warn when imported. The
-package has no import cycle.
+Every ``import`` statement of the package counts, those inside functions too.
 """
 
 import ast
-import importlib
-import sys
 from pathlib import Path
 
+import networkx as nx
 import pytest
 
 import mrcontrol
-from mrcontrol import damper, fuzzy, paper
 
 PACKAGE = Path(mrcontrol.__file__).parent
-SUBPACKAGES = {"fuzzy": fuzzy, "damper": damper, "paper": paper}
+
+#: The layers, bottom to top: a module imports from its own layer or below.
+LAYERS = [
+    {"config", "blocks"},                           # vocabulary and rules
+    {"model", "roads", "fuzzy"},                    # blocks
+    {"damper", "controllers"},
+    {"loop"},                                       # wiring
+    {"engine"},
+    {"metrics"},                                    # measures
+    {"analysis"},
+    {"studies"},                                    # studies, comparison, tuning
+    {"paper"},
+    {"cli"},
+]
+LAYER = {name: k for k, names in enumerate(LAYERS) for name in names}
 
 
-@pytest.mark.parametrize("name", sorted(mrcontrol._MOVED))
-def test_an_old_root_name_warns_and_is_the_same_object(name):
-    target = mrcontrol._MOVED[name]
-    with pytest.warns(DeprecationWarning, match=rf"mrcontrol\.{name} .*use {target}\.{name}$") \
-            as record:
-        obj = getattr(mrcontrol, name)
-    assert obj is getattr(importlib.import_module(target), name)
-    assert record[0].filename == __file__          # points at the caller
-
-
-def test_from_import_of_an_old_name_warns():
-    with pytest.warns(DeprecationWarning, match="mrcontrol.fuzzy.MamdaniSystem"):
-        from mrcontrol import MamdaniSystem
-    assert MamdaniSystem is fuzzy.MamdaniSystem
-
-
-@pytest.mark.parametrize("name", ["paper_fuzzy_system", "fuzzy_controller", "PAPER_RULE_TABLE",
-                                  "PAPER_INPUT_LABELS", "PAPER_OUTPUT_LABELS"])
-def test_the_paper_names_of_mrcontrol_fuzzy_warn(name):
-    with pytest.warns(DeprecationWarning, match=f"use mrcontrol.paper.{name}"):
-        obj = getattr(fuzzy, name)
-    assert obj is getattr(paper, name)
-
-
-@pytest.mark.parametrize("module, names", [
-    ("mrcontrol.designs", ["TUNED_DESIGNS", "TUNING_SETUPS", "TUNING_STEP", "tuned_controller",
-                           "tuned_closed_loop", "tune_for_paper"]),
-    ("mrcontrol.fuzzy.paper", ["paper_fuzzy_system", "fuzzy_controller", "PAPER_RULE_TABLE",
-                               "PAPER_INPUT_LABELS", "PAPER_OUTPUT_LABELS"]),
-])
-def test_a_deprecated_module_warns_on_import_and_reexports(module, names, monkeypatch):
-    monkeypatch.delitem(sys.modules, module, raising=False)
-    with pytest.warns(DeprecationWarning, match=rf"{module} is deprecated; use mrcontrol\.paper"):
-        alias = importlib.import_module(module)
-    assert sorted(alias.__all__) == sorted(names)
-    for name in names:
-        assert getattr(alias, name) is getattr(paper, name)
-
-
-def test_unknown_names_raise_attribute_error():
-    for namespace in (mrcontrol, fuzzy):
-        with pytest.raises(AttributeError, match="no attribute 'nope'"):
-            namespace.nope                                      # noqa: B018
-
-
-def test_the_root_exports_no_toolkit_internal_or_private_name():
-    exported = set(mrcontrol.__all__)
-    assert len(exported) == len(mrcontrol.__all__)
-    assert not exported & set(fuzzy.__all__)                   # the fuzzy toolkit
-    assert not exported & set(mrcontrol._MOVED)
-    assert not [n for n in exported if n.startswith(("_", "check_"))]
-    # The damper's models and blocks are modelling API, its coefficient sets,
-    # branch mechanism and hysteresis figures are not.
-    assert exported & set(damper.__all__) == {
-        "DamperModel", "ChoiPolynomialDamper", "SpencerBoucWen", "mr_damper",
-        "current_driver", "damper_inverse", "bouc_wen_damper"}
-    assert exported & set(paper.__all__) == {
-        "PAPER_DURATION", "PAPER_DT", "paper_step", "paper_bump", "paper_damper",
-        "paper_closed_loop", "fuzzy_controller"}
-
-
-def test_reexported_names_are_the_namespaces_objects():
-    for module in SUBPACKAGES.values():
-        for name in set(module.__all__) & set(mrcontrol.__all__):
-            assert getattr(mrcontrol, name) is getattr(module, name), name
-    assert mrcontrol.CONTROLLERS["fuzzy"]().mrcontrol.key == \
-        paper.fuzzy_controller().mrcontrol.key
-
-
-def _imports(path, package):
-    """Modules imported at module level by one file (relative imports resolved)."""
-    for node in ast.parse(path.read_text()).body:
-        if isinstance(node, ast.Import):
-            yield from (alias.name for alias in node.names)
-        elif isinstance(node, ast.ImportFrom):
-            base = package.split(".")[:len(package.split(".")) - max(node.level - 1, 0)]
-            module = ".".join(base + [node.module]) if node.level and node.module else \
-                ".".join(base) if node.level else node.module
-            yield module
-            yield from (f"{module}.{alias.name}" for alias in node.names)
-
-
-def test_no_import_cycles():
-    """Module-level imports, an import of ``a.b.c`` also running ``a`` and ``a.b``."""
-    import networkx as nx
-
+def _modules():
+    """``{dotted name: (path, package of its relative imports)}`` of every module."""
     modules = {}
     for path in PACKAGE.rglob("*.py"):
         parts = ["mrcontrol", *path.relative_to(PACKAGE).with_suffix("").parts]
         is_package = parts[-1] == "__init__"
         name = ".".join(parts[:-1] if is_package else parts)
         modules[name] = (path, name if is_package else name.rpartition(".")[0])
-    graph = nx.DiGraph()
-    for name, (path, package) in modules.items():
+    return modules
+
+
+MODULES = _modules()
+
+
+def _imports(path, package):
+    """``(module, imported names)`` of every import statement in a file, functions included."""
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                yield alias.name, ()
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")[:len(package.split(".")) - (node.level - 1)]
+                module = ".".join(base + ([node.module] if node.module else []))
+            else:
+                module = node.module
+            yield module, tuple(alias.name for alias in node.names)
+
+
+def _targets(module, names):
+    """The package modules an import statement runs: the module, its parents, submodules."""
+    found = set()
+    parts = module.split(".")
+    for k in range(1, len(parts) + 1):
+        if ".".join(parts[:k]) in MODULES:
+            found.add(".".join(parts[:k]))
+    found.update(f"{module}.{n}" for n in names if f"{module}.{n}" in MODULES)
+    return found
+
+
+def _subpackage(module):
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else None
+
+
+def _edges():
+    for name, (path, package) in MODULES.items():
         own = {".".join(name.split(".")[:k]) for k in range(1, name.count(".") + 1)}
-        for target in _imports(path, package):
-            parts = target.split(".")
-            for k in range(1, len(parts) + 1):
-                dep = ".".join(parts[:k])
-                if dep in modules and dep != name and dep not in own:
-                    graph.add_edge(name, dep)
+        for module, names in _imports(path, package):
+            if module.split(".")[0] != "mrcontrol":
+                continue
+            for target in _targets(module, names) - own - {name}:
+                yield name, target, names
+
+
+def test_no_import_cycle_counting_imports_inside_functions():
+    graph = nx.DiGraph((a, b) for a, b, _ in _edges())
     assert list(nx.simple_cycles(graph)) == []
+
+
+def test_a_module_imports_only_from_its_layer_or_below():
+    upward = sorted({(a, b) for a, b, _ in _edges()
+                     if _subpackage(b) is not None and _subpackage(a) is not None
+                     and LAYER[_subpackage(b)] > LAYER[_subpackage(a)]})
+    assert upward == []
+
+
+def test_every_subpackage_and_top_level_module_has_a_layer():
+    top = {_subpackage(m) for m in MODULES if _subpackage(m)}
+    assert top == set(LAYER)
+
+
+def test_no_private_name_is_imported_from_another_subpackage():
+    shared = []
+    for a, b, names in _edges():
+        if _subpackage(a) == _subpackage(b):
+            continue
+        private = [n for n in names if n.startswith("_")]
+        private += [part for part in b.split(".")[1:] if part.startswith("_")
+                    and part != "__init__"]
+        if private:
+            shared.append((a, b, private))
+    assert shared == []
+
+
+def test_the_root_is_small():
+    top_level = [p for p in PACKAGE.glob("*.py")]
+    assert len(top_level) <= 8, sorted(p.name for p in top_level)
+    assert len(mrcontrol.__all__) <= 60
+    assert len(set(mrcontrol.__all__)) == len(mrcontrol.__all__)
+    assert not [n for n in mrcontrol.__all__ if n.startswith(("_", "check_"))]
+
+
+def test_no_module_is_over_about_500_lines():
+    long = {name: n for name, (path, _) in MODULES.items()
+            if (n := len(path.read_text().splitlines())) > 520}
+    assert long == {}
+
+
+@pytest.mark.parametrize("name", sorted(mrcontrol.__all__))
+def test_the_root_only_reexports(name):
+    obj = getattr(mrcontrol, name)
+    home = getattr(obj, "__module__", None)
+    if home is None:                                # a constant: find its subpackage
+        homes = [m for m in MODULES if m.count(".") == 1 and
+                 name in getattr(__import__(m, fromlist=["_"]), "__all__", ())]
+        assert homes, name
+    else:
+        assert home.startswith("mrcontrol.") and home != "mrcontrol", (name, home)
+
+
+def test_every_subpackage_declares_what_it_exports():
+    for module in MODULES:
+        if module.count(".") == 1 and (PACKAGE / module.split(".")[1]).is_dir():
+            package = __import__(module, fromlist=["_"])
+            assert package.__all__, module
+            for name in package.__all__:
+                assert hasattr(package, name), (module, name)

@@ -2,8 +2,8 @@ import json
 
 import pytest
 
-from mrcontrol import improvement_percent
 from mrcontrol.cli import main
+from mrcontrol.metrics import improvement_percent
 from mrcontrol.paper import PAPER_TABLE3, paper_table, paper_table_json
 
 # Issue tolerances: 0.1 %, 0.1 %, 0.2 % and 3 % of the printed values. The

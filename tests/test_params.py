@@ -3,7 +3,8 @@ import math
 import numpy as np
 import pytest
 
-from mrcontrol import GRAVITY, QuarterCarParams
+from mrcontrol import QuarterCarParams
+from mrcontrol.model import GRAVITY
 
 
 def test_defaults_are_the_papers_values():

@@ -3,15 +3,8 @@ import numpy as np
 import pytest
 
 import mrcontrol
-from mrcontrol import (
-    OUTPUT_NAMES,
-    STATE_NAMES,
-    QuarterCarParams,
-    passive_statespace,
-    plant_dynamics,
-    plant_outputs,
-    quarter_car,
-)
+from mrcontrol import QuarterCarParams, passive_statespace, quarter_car
+from mrcontrol.model import OUTPUT_NAMES, STATE_NAMES, plant_dynamics, plant_outputs
 
 
 def test_block_signals_and_prefixed_params():

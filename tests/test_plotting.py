@@ -10,7 +10,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 import mrcontrol  # noqa: E402
-from mrcontrol.plotting import _OTHER_COLORS, _styles  # noqa: E402
+from mrcontrol.analysis.plotting import _OTHER_COLORS, controller_styles  # noqa: E402
 
 SHORT_STEP = mrcontrol.step(0.05, 0.05)
 
@@ -51,23 +51,23 @@ def _colors(cplt):
 
 
 def test_controller_color_is_stable_and_covers_the_registry():
-    colors = {name: mrcontrol.controller_color(name) for name in mrcontrol.CONTROLLERS}
+    colors = {name: mrcontrol.analysis.controller_color(name) for name in mrcontrol.CONTROLLERS}
     assert len(set(colors.values())) == len(colors)            # one colour each
-    assert mrcontrol.controller_color("skyhook") == "#2ca02c"
-    assert mrcontrol.controller_color("fuzzy 5 mm") == colors["fuzzy"]
-    assert mrcontrol.controller_color("skyhook_on_off") == colors["skyhook_on_off"]
-    other = mrcontrol.controller_color("my design")           # crc32: the same everywhere
-    assert other == mrcontrol.controller_color("my design") and other in _OTHER_COLORS
+    assert mrcontrol.analysis.controller_color("skyhook") == "#2ca02c"
+    assert mrcontrol.analysis.controller_color("fuzzy 5 mm") == colors["fuzzy"]
+    assert mrcontrol.analysis.controller_color("skyhook_on_off") == colors["skyhook_on_off"]
+    other = mrcontrol.analysis.controller_color("my design")           # crc32: the same everywhere
+    assert other == mrcontrol.analysis.controller_color("my design") and other in _OTHER_COLORS
     assert other not in colors.values()
     with pytest.raises(TypeError, match="name"):
-        mrcontrol.controller_color(3)
+        mrcontrol.analysis.controller_color(3)
 
 
 def test_one_figure_tells_unknown_names_apart():
     names = [f"design {k}" for k in range(len(_OTHER_COLORS))]
-    styles = _styles(names)
+    styles = controller_styles(names)
     assert len({s["color"] for s in styles.values()}) == len(names)
-    both = _styles(["fuzzy 5 mm", "fuzzy 25 mm"])           # one controller, two styles
+    both = controller_styles(["fuzzy 5 mm", "fuzzy 25 mm"])           # one controller, two styles
     assert both["fuzzy 5 mm"]["color"] == both["fuzzy 25 mm"]["color"]
     assert both["fuzzy 5 mm"]["linestyle"] != both["fuzzy 25 mm"]["linestyle"]
 
@@ -75,10 +75,10 @@ def test_one_figure_tells_unknown_names_apart():
 def test_every_plot_function_returns_a_control_plot(result, measured):
     fis = mrcontrol.paper.paper_fuzzy_system()
     _check(mrcontrol.plot_responses(result.responses), (3, 1))
-    _check(mrcontrol.plot_comparison(result, ("a_p", "x_p")), (2, 1))
-    _check(mrcontrol.plot_improvements(result), (1, 1))
+    _check(mrcontrol.studies.plot_comparison(result, ("a_p", "x_p")), (2, 1))
+    _check(mrcontrol.studies.plot_improvements(result), (1, 1))
     _check(mrcontrol.plot_transmissibility(), (1, 2))
-    _check(mrcontrol.plot_loop_transmissibility(measured), (1, 2))
+    _check(mrcontrol.analysis.plot_loop_transmissibility(measured), (1, 2))
     _check(mrcontrol.damper.plot_hysteresis(mrcontrol.ChoiPolynomialDamper(),
                                             currents=(0.0, 1.0), points_per_cycle=100), (1, 2))
     _check(mrcontrol.fuzzy.plot_membership(fis.inputs[0]), (1, 1))
@@ -89,7 +89,7 @@ def test_every_plot_function_returns_a_control_plot(result, measured):
 def test_one_axes_functions_draw_in_the_given_axes(result):
     fig, ax = plt.subplots()
     fis = mrcontrol.paper.paper_fuzzy_system()
-    for cplt in (mrcontrol.plot_improvements(result, ax=ax),
+    for cplt in (mrcontrol.studies.plot_improvements(result, ax=ax),
                  mrcontrol.fuzzy.plot_membership(fis.inputs[0], ax=ax),
                  mrcontrol.fuzzy.plot_rule_table(fis, ax=ax),
                  mrcontrol.plot_transmissibility(mrcontrol.transmissibility(outputs=["x_p"]),
@@ -102,16 +102,16 @@ def test_one_axes_functions_draw_in_the_given_axes(result):
 
 
 def test_a_controller_has_the_same_colour_in_every_figure(result, measured):
-    responses = _colors(mrcontrol.plot_comparison(result))
+    responses = _colors(mrcontrol.studies.plot_comparison(result))
     bars = {c.get_label(): matplotlib.colors.to_hex(c.patches[0].get_facecolor())
-            for c in mrcontrol.plot_improvements(result).lines[0, 0]}
-    gains = _colors(mrcontrol.plot_loop_transmissibility(measured))
-    expected = mrcontrol.controller_color("skyhook")
+            for c in mrcontrol.studies.plot_improvements(result).lines[0, 0]}
+    gains = _colors(mrcontrol.analysis.plot_loop_transmissibility(measured))
+    expected = mrcontrol.analysis.controller_color("skyhook")
     assert responses["skyhook"] == bars["skyhook"] == gains["skyhook"] == expected
     assert responses["groundhook"] == bars["groundhook"] == \
-        mrcontrol.controller_color("groundhook")
-    assert gains["fuzzy 5 mm"] == mrcontrol.controller_color("fuzzy")
-    assert responses["passive"] == mrcontrol.controller_color("passive")
+        mrcontrol.analysis.controller_color("groundhook")
+    assert gains["fuzzy 5 mm"] == mrcontrol.analysis.controller_color("fuzzy")
+    assert responses["passive"] == mrcontrol.analysis.controller_color("passive")
 
 
 def test_transmissibility_puts_each_unit_on_its_own_axes():
@@ -135,14 +135,14 @@ def test_phase_adds_a_row_of_axes(measured):
     assert [ax.get_ylabel() for ax in cplt.axes[1]] == ["phase (deg)"] * 2
     low = cplt.lines[1, 1][0].get_ydata()[0]              # a_p / x_r -> -omega^2: 180 deg
     assert low == pytest.approx(180.0, abs=1.0)
-    loop = mrcontrol.plot_loop_transmissibility(measured, phase=True)
+    loop = mrcontrol.analysis.plot_loop_transmissibility(measured, phase=True)
     assert loop.axes.shape == (2, 2) and len(loop.lines[1, 0]) == 3   # linear + 2 measured
 
 
 def test_legends_are_outside_the_axes(result, measured):
-    for cplt in (mrcontrol.plot_comparison(result), mrcontrol.plot_improvements(result),
+    for cplt in (mrcontrol.studies.plot_comparison(result), mrcontrol.studies.plot_improvements(result),
                  mrcontrol.plot_transmissibility(),
-                 mrcontrol.plot_loop_transmissibility(measured)):
+                 mrcontrol.analysis.plot_loop_transmissibility(measured)):
         fig = cplt.figure
         assert fig.get_layout_engine() is not None            # constrained: nothing clipped
         fig.canvas.draw()
@@ -159,10 +159,10 @@ def test_bad_arguments_name_themselves(measured):
     with pytest.raises(TypeError, match="phase"):
         mrcontrol.plot_transmissibility(phase="yes")
     with pytest.raises(TypeError, match="systems"):
-        mrcontrol.plot_loop_transmissibility(1.5)
+        mrcontrol.analysis.plot_loop_transmissibility(1.5)
     with pytest.raises(TypeError, match="systems"):
-        mrcontrol.plot_loop_transmissibility([None])
+        mrcontrol.analysis.plot_loop_transmissibility([None])
     with pytest.raises(ValueError, match="systems.*unknown controller"):
-        mrcontrol.plot_loop_transmissibility({"a": "skyhok"})
+        mrcontrol.analysis.plot_loop_transmissibility({"a": "skyhok"})
     with pytest.raises(ValueError, match="none of the outputs"):
-        mrcontrol.plot_loop_transmissibility(measured, output="x_us")
+        mrcontrol.analysis.plot_loop_transmissibility(measured, output="x_us")

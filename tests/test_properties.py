@@ -27,9 +27,10 @@ from hypothesis import strategies as st
 import mrcontrol
 
 #: The public names: ``mrcontrol.__all__``, the namespaces' and the modules' checking helpers.
-PUBLIC = {name: getattr(module, name) for module in (mrcontrol, mrcontrol.damper, mrcontrol.fuzzy,
-                                                     mrcontrol.paper, mrcontrol.roads,
-                                                     mrcontrol.signals) for name in module.__all__}
+NAMESPACES = (mrcontrol, mrcontrol.model, mrcontrol.roads, mrcontrol.fuzzy, mrcontrol.damper,
+              mrcontrol.controllers, mrcontrol.loop, mrcontrol.engine, mrcontrol.metrics,
+              mrcontrol.analysis, mrcontrol.studies, mrcontrol.paper)
+PUBLIC = {name: getattr(module, name) for module in NAMESPACES for name in module.__all__}
 
 SETTINGS = dict(derandomize=True, deadline=None, database=None,
                 suppress_health_check=list(HealthCheck))
@@ -122,7 +123,7 @@ def test_engines_agree_with_python_control(mass, stiffness, c_sky, height, start
     """Random car, gain and step (0.06 s): numpy and JAX against the adaptive reference."""
     if not _LOOP:                                        # one loop: JAX compiles once
         _LOOP.append(mrcontrol.closed_loop(mrcontrol.skyhook(),
-                                           damper=mrcontrol.paper_damper()))
+                                           damper=mrcontrol.paper.paper_damper()))
     loop, road = _LOOP[0], mrcontrol.step(height, start * 5e-4)   # on the step grid
     params = {"plant_m_s": 350.0 * mass, "plant_k_s": 60000.0 * stiffness,
               "controller_c_sky": c_sky}
@@ -187,7 +188,7 @@ KNOWN_GAPS = {
 def _response(duration=3.0, dt=0.001):
     """A synthetic response with every output of a closed loop (no simulation)."""
     t = np.arange(round(duration / dt) + 1) * dt
-    labels = [*mrcontrol.OUTPUT_NAMES, "F_MR", "i"]
+    labels = [*mrcontrol.model.OUTPUT_NAMES, "F_MR", "i"]
     k = np.arange(1, len(labels) + 1)[:, None]
     return control.TimeResponseData(t, 0.01 * k * np.sin(2 * np.pi * 0.3 * k * t),
                                     output_labels=labels, issiso=False)
@@ -208,9 +209,9 @@ def _templates():
     structure = fis.structure()
     tri = m.fuzzy.Triangular(-1.0, 0.0, 1.0)
     var, out = (m.fuzzy.LinguisticVariable(n, (-1.0, 1.0), {"Z": tri}) for n in ("e", "u"))
-    table = m.PerformanceTable({"a": {"m": 1.0}, "b": {"m": 2.0}}, baseline="a")
+    table = m.metrics.PerformanceTable({"a": {"m": 1.0}, "b": {"m": 2.0}}, baseline="a")
     plant, quick = m.quarter_car(), (m.quarter_car(), m.step(0.01, 0.001), 0.004)
-    keys = {k: 1.0 for k in [*m.DEFAULT_WEIGHTS, "suspension_travel", "tyre_force"]}
+    keys = {k: 1.0 for k in [*m.studies.DEFAULT_WEIGHTS, "suspension_travel", "tyre_force"]}
     return {
         "Mode": (1.0, 1.0, 0.1, "seat", np.ones(3), np.ones(3) / 3, -1 + 1j),
         "simulate": quick, "simulate_batch": quick,

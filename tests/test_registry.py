@@ -8,17 +8,15 @@ import pytest
 
 from mrcontrol import (
     METRICS,
-    OUTPUT_NAMES,
-    Metric,
     evaluate_metric,
     evaluate_metrics,
-    get_metric,
     peak,
     register_metric,
     rms,
-    signal,
     weighted_rms,
 )
+from mrcontrol.metrics import Metric, get_metric, signal
+from mrcontrol.model import OUTPUT_NAMES
 
 SIGNALS = (*OUTPUT_NAMES, "F_MR")
 TRACES = 3

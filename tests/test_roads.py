@@ -3,17 +3,8 @@ import pickle
 import numpy as np
 import pytest
 
-from mrcontrol import (
-    Road,
-    bump,
-    bump_train,
-    chirp_road,
-    iso8608_road,
-    measured_road,
-    pothole,
-    sine_road,
-    step,
-)
+from mrcontrol import Road, bump, chirp_road, iso8608_road, measured_road, pothole, sine_road, step
+from mrcontrol.roads import bump_train
 
 
 def test_step_values_and_breakpoints():

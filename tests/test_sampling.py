@@ -7,7 +7,7 @@ import mrcontrol
 from mrcontrol import closed_loop, rms, sampled, simulate, skyhook
 
 STEP = mrcontrol.step(0.05, 0.1)
-DAMPER = mrcontrol.paper_damper()
+DAMPER = mrcontrol.paper.paper_damper()
 METRICS = ("a_p", "a_s", "x_p", "seat_travel")
 
 
@@ -79,9 +79,9 @@ def test_sampled_loop_converges_to_the_continuous_one():
 def test_closed_loop_samples_the_ecu_blocks_only():
     loop = closed_loop(skyhook(2500.0), damper=DAMPER, sample_time=1e-3,
                        failsafe=mrcontrol.failsafe())
-    assert mrcontrol.sampled_blocks(loop) == {"controller": 1e-3, "inverse": 1e-3,
+    assert mrcontrol.engine.sampled_blocks(loop) == {"controller": 1e-3, "inverse": 1e-3,
                                               "failsafe": 1e-3}
-    assert mrcontrol.sampled_blocks(_loop()) == {}
+    assert mrcontrol.engine.sampled_blocks(_loop()) == {}
 
 
 def test_python_control_refuses_a_sampled_loop():
@@ -111,7 +111,7 @@ def test_sampled_refuses_an_interconnect_and_a_non_block():
 def test_sampling_does_not_change_the_original_block():
     controller = skyhook(2500.0)
     held = sampled(controller, 1e-3)
-    assert mrcontrol.sample_time(held) == 1e-3 and mrcontrol.sample_time(controller) is None
+    assert mrcontrol.blocks.sample_time(held) == 1e-3 and mrcontrol.blocks.sample_time(controller) is None
     assert held.name == controller.name and held.params == controller.params
 
 
@@ -129,11 +129,11 @@ def test_a_sample_time_off_the_integration_grid_is_still_exact():
 
 def test_a_renamed_sampled_controller_stays_sampled():
     loop = closed_loop(sampled(skyhook(2500.0, name="sky"), 2e-3), damper=DAMPER)
-    assert mrcontrol.sampled_blocks(loop) == {"controller": 2e-3}
+    assert mrcontrol.engine.sampled_blocks(loop) == {"controller": 2e-3}
 
 
 def _identity(name):
-    from mrcontrol._blocks import make_block, namespace
+    from mrcontrol.blocks import make_block, namespace
 
     def outfcn(t, x, u, params):
         return namespace(x, u).stack([u[0]])

@@ -13,16 +13,17 @@ import pandas as pd
 import pytest
 
 import mrcontrol
-import mrcontrol.studies as study_module
-from mrcontrol.studies import read_study, run_study, study, study_command
-from mrcontrol.study_results import (
+import mrcontrol.studies.run as study_module
+from mrcontrol.studies import read_study, run_study, study
+from mrcontrol.studies.results import (
     plot_study_boxes,
     plot_study_speed,
     study_improvement,
     study_ranking,
     study_summary,
 )
-from mrcontrol.study_spec import StudySpec
+from mrcontrol.studies.run import study_command
+from mrcontrol.studies.spec import StudySpec
 
 # Short scenarios on the numpy engine: no compilation, in any process.
 FAST = {"duration": 0.1, "step": 1e-3, "dt": 2e-3, "engine": "numpy"}
@@ -56,7 +57,7 @@ def cluster_client():
     cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                        dashboard_address=None, silence_logs=40)
     client = distributed.Client(cluster)
-    client.run(__import__, "mrcontrol.study_plan")     # workers import while the rest runs
+    client.run(__import__, "mrcontrol.studies.plan")     # workers import while the rest runs
     yield client
     client.close()
     cluster.close()
@@ -242,13 +243,13 @@ def test_results_helpers(table):
     assert len(boxes.lines[0, 0]) == 4              # 2 controllers x 2 roads
     # Each controller in its own fixed colour, in the boxes and the legend.
     assert [mcolors.to_hex(b.get_facecolor()) for b in boxes.lines[0, 0]] == \
-        [mrcontrol.controller_color(c) for c in ("passive", "passive", "sky", "sky")]
+        [mrcontrol.analysis.controller_color(c) for c in ("passive", "passive", "sky", "sky")]
     assert [t.get_text() for t in boxes.legend.get_texts()] == ["passive", "sky"]
     speed = plot_study_speed(table, "tyre_load_ratio", ax=plt.subplots()[1])
     assert isinstance(speed, control.ControlPlot)
     assert len(speed.axes[0, 0].get_lines()) == 2 and len(speed.lines[0, 0]) == 2
     assert [mcolors.to_hex(line.get_color()) for line in speed.lines[0, 0]] == \
-        [mrcontrol.controller_color(c) for c in ("passive", "sky")]
+        [mrcontrol.analysis.controller_color(c) for c in ("passive", "sky")]
     assert speed.figure is speed.axes[0, 0].figure
     plt.close("all")
     with pytest.raises(ValueError, match="no metric column"):

@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-from .._blocks import ParameterKeys, make_block, namespace
-from .._checks import real
+from ..blocks.checks import real
+from ..blocks.declaration import ParameterKeys, make_block, namespace
 
 __all__ = ["static_controller", "check_value"]
 
 
 def check_value(value, name, *, low=None, high=None, low_open=False):
-    """``value`` as a float after range checks (:func:`mrcontrol._checks.real`)."""
+    """``value`` as a float after range checks (:func:`mrcontrol.blocks.checks.real`)."""
     return real(value, name, low=low, high=high, low_open=low_open)
 
 
@@ -27,7 +27,7 @@ def static_controller(law, inputs, output, params, name, *, factory, arguments, 
     another name; ``ranges`` maps short names to the constructor's accepted
     range; ``key`` holds the constants the law captures besides parameters;
     ``max_step`` is the fixed step a chattering law needs (see
-    :mod:`mrcontrol._blocks`).
+    :mod:`mrcontrol.blocks`).
     """
     inputs = list(inputs)
     keys = ParameterKeys(name, params)

@@ -18,11 +18,11 @@ from __future__ import annotations
 import control
 import numpy as np
 
-from .._blocks import ParameterKeys, make_block, namespace
-from .._checks import choice, real_array
-from ..params import QuarterCarParams
-from ..plant import passive_statespace
-from ..signals import SENSOR_SIGNALS, check_signal_names
+from ..blocks.checks import choice, real_array
+from ..blocks.declaration import ParameterKeys, make_block, namespace
+from ..model.params import QuarterCarParams
+from ..model.plant import passive_statespace
+from ..model.signals import SENSOR_SIGNALS, check_signal_names
 from ._block import check_value, static_controller
 from .semiactive import _CURRENT_RANGES, _switch
 
@@ -52,7 +52,7 @@ def pid_controller(signal="v_s", kp=3000.0, ki=0.0, kd=0.0, derivative_tau=2e-3,
     Parameters
     ----------
     signal : str, optional
-        Measured signal (one of :data:`mrcontrol.SENSOR_SIGNALS`); default
+        Measured signal (one of :data:`mrcontrol.model.SENSOR_SIGNALS`); default
         ``"v_s"``.
     kp, ki, kd : float, optional
         Gains in N per unit of the signal (per unit s, per unit / s).

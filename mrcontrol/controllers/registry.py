@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from .linear import lqr_controller, pid_controller
+from .paper_fuzzy import fuzzy_controller
 from .semiactive import (
     add_controller,
     constant_current,
@@ -16,15 +17,6 @@ from .semiactive import (
 __all__ = ["CONTROLLERS", "make_controller"]
 
 
-def _fuzzy(**kwargs):
-    """The paper's fuzzy controller, :func:`mrcontrol.fuzzy_controller`."""
-    # mrcontrol.paper sits above the controllers (its tuned designs use them), so the
-    # registry imports the paper's controller when it builds one, not at import.
-    from ..paper.controller import fuzzy_controller
-
-    return fuzzy_controller(**kwargs)
-
-
 def _constant_max(**kwargs):
     i_max = kwargs.pop("i_max", 2.0)
     return constant_current(i_max, i_max=i_max, **kwargs)
@@ -36,7 +28,7 @@ CONTROLLERS = {
     "passive": None,
     "constant_0A": constant_current,
     "constant_max": _constant_max,
-    "fuzzy": _fuzzy,
+    "fuzzy": fuzzy_controller,
     "skyhook_on_off": skyhook_on_off,
     "skyhook": skyhook,
     "groundhook": groundhook,
@@ -49,13 +41,16 @@ CONTROLLERS = {
 }
 
 
-def make_controller(name, **kwargs):
+def make_controller(name, *, argument="name", **kwargs):
     """Build a controller block by name.
 
     Parameters
     ----------
     name : str
         One of :data:`CONTROLLERS`.
+    argument : str, optional
+        The argument's name in error messages (``"controller"`` where
+        :func:`mrcontrol.closed_loop` resolves a name).
     **kwargs
         Passed to the factory.
 
@@ -70,10 +65,10 @@ def make_controller(name, **kwargs):
         If ``name`` is unknown; the message lists the valid names.
     """
     if not isinstance(name, str):
-        raise TypeError(f"name must be a controller name (str), got {name!r}; available "
+        raise TypeError(f"{argument} must be a controller name (str), got {name!r}; available "
                         f"controllers are {', '.join(CONTROLLERS)}")
     if name not in CONTROLLERS:
-        raise ValueError(f"name: unknown controller {name!r}; available controllers are "
+        raise ValueError(f"{argument}: unknown controller {name!r}; available controllers are "
                          f"{', '.join(CONTROLLERS)}")
     factory = CONTROLLERS[name]
     if factory is None:

@@ -2,7 +2,7 @@
 
 Every law is a static :class:`control.NonlinearIOSystem` named
 ``controller`` whose inputs are measured signals (names of
-:data:`mrcontrol.SENSOR_SIGNALS`) and whose single output is either
+:data:`mrcontrol.model.SENSOR_SIGNALS`) and whose single output is either
 
 * ``i_cmd`` (A) -- on-off laws switch the coil current between ``i_min``
   and ``i_max`` directly, or
@@ -45,7 +45,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._blocks import namespace
+from ..blocks.declaration import namespace
 from ._block import check_value, static_controller
 
 __all__ = [

@@ -25,16 +25,3 @@ __all__ = [
     *boucwen.__all__,
     *plotting.__all__,
 ]
-
-
-def __getattr__(name):
-    # ``mr_quarter_car`` assembles a loop, so it moved to :mod:`mrcontrol.closedloop`.
-    if name == "mr_quarter_car":
-        import warnings
-
-        from ..closedloop import mr_quarter_car
-
-        warnings.warn("mrcontrol.damper.mr_quarter_car moved to mrcontrol.mr_quarter_car",
-                      DeprecationWarning, stacklevel=2)
-        return mr_quarter_car
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

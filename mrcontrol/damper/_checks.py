@@ -4,8 +4,8 @@ import numbers
 
 import numpy as np
 
-from .._blocks import is_numpy, namespace
-from .._checks import real_array
+from ..blocks.checks import real_array
+from ..blocks.declaration import is_numpy, namespace
 
 __all__ = ["not_nan", "check_block_signals"]
 

@@ -39,8 +39,8 @@ it.
 
 import numpy as np
 
-from .._blocks import make_block, namespace
-from .._checks import positive
+from ..blocks.checks import positive
+from ..blocks.declaration import make_block, namespace
 from ._checks import check_block_signals
 from .boucwen import SpencerBoucWen
 from .choi import ChoiPolynomialDamper

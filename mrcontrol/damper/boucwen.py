@@ -31,8 +31,8 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from .._blocks import namespace
-from .._checks import positive, real
+from ..blocks.checks import positive, real
+from ..blocks.declaration import namespace
 from ._checks import not_nan
 from .model import DamperModel
 

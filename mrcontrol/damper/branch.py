@@ -32,8 +32,8 @@ into one :class:`~mrcontrol.damper.DamperModel` with the state ``z``; the
 damper and inverse blocks of a Choi model are built from it.
 """
 
-from .._blocks import namespace
-from .._checks import positive
+from ..blocks.checks import positive
+from ..blocks.declaration import namespace
 from .model import DamperModel
 
 __all__ = ["AccelerationBranch", "BranchedDamper"]

@@ -13,9 +13,9 @@ private helpers ``_poly_mm`` and ``_to_mm``.
 
 import numpy as np
 
-from .._blocks import namespace, stack_rows
-from .._checks import at_most, choice, positive, real, real_array
-from ..params import QuarterCarParams
+from ..blocks.checks import at_most, choice, positive, real, real_array
+from ..blocks.declaration import namespace, stack_rows
+from ..model.params import QuarterCarParams
 from .branch import AccelerationBranch, BranchedDamper
 from .coefficients import (  # noqa: F401  (_poly_mm, _to_mm: private helpers tested here)
     DEFAULT_COEFFICIENT_SET,

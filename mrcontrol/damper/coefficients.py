@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import at_most, integer, positive, real, real_array
+from ..blocks.checks import at_most, integer, positive, real, real_array
 
 __all__ = [
     "ChoiCoefficients",

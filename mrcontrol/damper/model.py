@@ -2,8 +2,8 @@
 
 A damper model describes a controllable damper by its state, its force and,
 optionally, the current that gives a desired force. :class:`DamperModel`
-states that contract; the damper block (:func:`mrcontrol.mr_damper`), the
-inverse block (:func:`mrcontrol.damper_inverse`) and
+states that contract; the damper block (:func:`mrcontrol.damper.mr_damper`), the
+inverse block (:func:`mrcontrol.damper.damper_inverse`) and
 :func:`mrcontrol.closed_loop` use nothing else, so a user's model that
 implements it works wherever the built-in ones do::
 
@@ -23,8 +23,8 @@ import numbers
 
 import numpy as np
 
-from .._blocks import namespace
-from .._checks import positive, real_array
+from ..blocks.checks import positive, real_array
+from ..blocks.declaration import namespace
 
 __all__ = ["DamperModel"]
 
@@ -70,7 +70,7 @@ class DamperModel(abc.ABC):
     -----
     The array-level functions :meth:`derivative_xp`, :meth:`force_xp` and
     :meth:`current_xp` do no validation and must be written for any array
-    namespace, ``xp = mrcontrol._blocks.namespace(state, velocity, current)``
+    namespace, ``xp = mrcontrol.blocks.namespace(state, velocity, current)``
     (numpy for numpy arrays, ``jax.numpy`` under the JAX engine, which calls
     them with traced arrays: no Python ``if`` on values, no in-place
     updates, no numpy calls on the arguments). They broadcast over a trailing
@@ -87,8 +87,8 @@ class DamperModel(abc.ABC):
     first-order coil lag (state ``c``, N s/m):
 
     >>> import mrcontrol
-    >>> from mrcontrol._blocks import namespace
-    >>> class LaggedViscous(mrcontrol.DamperModel):
+    >>> from mrcontrol.blocks import namespace
+    >>> class LaggedViscous(mrcontrol.damper.DamperModel):
     ...     state_names = ("c",)
     ...     force_reads_current = False
     ...     i_max = 2.0
@@ -314,7 +314,7 @@ def as_damper_model(model, argument="model"):
     Raises ``TypeError`` naming ``argument`` and what is missing.
     """
     if isinstance(model, type):
-        raise TypeError(f"{argument} must be a damper model instance (mrcontrol.DamperModel), "
+        raise TypeError(f"{argument} must be a damper model instance (mrcontrol.damper.DamperModel), "
                         f"got the class {model.__name__}; call it")
     missing = [] if callable(getattr(model, "force_xp", None)) else ["force_xp"]
     names = getattr(model, "state_names", None)
@@ -328,7 +328,7 @@ def as_damper_model(model, argument="model"):
         missing.append("i_max (a number > 0)")
     if missing:
         raise TypeError(
-            f"{argument} must be a damper model implementing mrcontrol.DamperModel "
+            f"{argument} must be a damper model implementing mrcontrol.damper.DamperModel "
             f"(i_max, state_names, derivative_xp, force_xp, optionally current_xp); "
             f"{type(model).__name__} lacks {', '.join(missing)}")
     return model

@@ -5,7 +5,7 @@ from collections import namedtuple
 import control as ct
 import numpy as np
 
-from .._checks import integer, positive, real, real_array, sequence
+from ..blocks.checks import integer, positive, real, real_array, sequence
 from .blocks import mr_damper
 from .boucwen import BOUC_WEN_SOLVER_SETTINGS, SpencerBoucWen
 

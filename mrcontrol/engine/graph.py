@@ -22,9 +22,9 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
-from .._blocks import block_info, namespace, sample_time
+from ..blocks.declaration import block_info, namespace, sample_time
 
-__all__ = ["Leaf", "SystemGraph", "system_graph", "AlgebraicLoopError"]
+__all__ = ["Leaf", "SystemGraph", "system_graph", "AlgebraicLoopError", "sampled_blocks"]
 
 
 class AlgebraicLoopError(ValueError):
@@ -43,7 +43,7 @@ class Leaf:
         Its name, made unique by its path in nested interconnects.
     updfcn, outfcn : callable or None
         ``f(t, x, u, params)``; ``updfcn`` is ``None`` for a static block.
-        For a block made with rows (:attr:`mrcontrol._blocks.BlockInfo.output_rows`)
+        For a block made with rows (:attr:`mrcontrol.blocks.BlockInfo.output_rows`)
         they return a sequence of rows, else one array of rows.
     depends : list of tuple of int
         For each output, the indices of the inputs it depends on directly.
@@ -53,14 +53,14 @@ class Leaf:
         Whether its functions run on any array namespace (JAX included).
     key : object
         Hashable description of the block's computation (see
-        :mod:`mrcontrol._blocks`).
+        :mod:`mrcontrol.blocks`).
     sample_time : float or None
         Sample time (s) of a block whose outputs are held between samples
         (:func:`mrcontrol.sampled`), ``None`` for a continuous block.
     derivative_outputs : tuple of int or None
         Indices of the outputs equal to the state derivative, in state order,
         for a continuous block that declares them
-        (:attr:`mrcontrol._blocks.BlockInfo.derivative_outputs`).
+        (:attr:`mrcontrol.blocks.BlockInfo.derivative_outputs`).
     """
 
     block: object
@@ -290,7 +290,7 @@ class SystemGraph:
         return ("algebraic loop: the outputs of blocks " + ", ".join(map(repr, names))
                 + " depend on each other at the same instant (direct feedthrough); break "
                 "the loop with a block that has state (a sensor filter, a lag), or declare "
-                "which outputs do not depend on which inputs (mrcontrol._blocks.make_block)")
+                "which outputs do not depend on which inputs (mrcontrol.blocks.make_block)")
 
     def unsupported(self):
         """Leaves that cannot run on non-numpy namespaces (JAX)."""
@@ -348,3 +348,20 @@ def system_graph(system):
         _CACHE.clear()
     _CACHE[id(system)] = (system, graph)
     return graph
+
+
+def sampled_blocks(system):
+    """Names of the sampled blocks in a system, with their sample times.
+
+    Parameters
+    ----------
+    system : control.NonlinearIOSystem
+        A block or an interconnect (nested ones included).
+
+    Returns
+    -------
+    dict
+        ``{block name: sample time in s}``; empty for a continuous system.
+    """
+    graph = system_graph(system)
+    return {graph.leaves[b].name: graph.leaves[b].sample_time for b in graph.sampled}

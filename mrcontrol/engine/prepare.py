@@ -12,29 +12,20 @@ from __future__ import annotations
 import collections
 import math
 import numbers
-import os
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-from .._blocks import block_info
-from .._checks import positive, real_array
-from ..roads import Road, check_road
+from .. import config
+from ..blocks.checks import positive, real_array
+from ..blocks.declaration import block_info
+from ..roads.profiles import Road, check_road
 from .backends import ENGINES, Problem, available_engines, is_warm
 from .core import TimeGrid, sample_flags, sample_instants
 from .graph import system_graph
 
-__all__ = ["MAX_RESULT_BYTES", "DEFAULT_STEP", "default_step", "choose_engine",
+__all__ = ["default_step", "choose_engine",
            "check_params", "prepare", "problems", "run_problem", "sampled_inputs"]
-
-#: Integration step (s) of the fixed-step engines when no block asks for less.
-#: At 1 ms the four Table-3 metrics of every controller that declares no finer
-#: step agree with python-control at ``rtol = 1e-8`` within 0.05 %
-#: (``benchmarks/engine_accuracy.py``).
-DEFAULT_STEP = 1e-3
-
-#: Largest result (outputs and states) a simulation may allocate, in bytes.
-MAX_RESULT_BYTES = 4 * 2**30
 
 # Stage inputs per chunk stay below this (bytes); larger batches run in chunks.
 # The JAX loop costs a fixed time per step plus a time per scenario, so its
@@ -51,7 +42,7 @@ def default_step(system, dt=None):
     """
     hints = [info.max_step for leaf in system_graph(system).leaves
              if (info := block_info(leaf.block)) is not None and info.max_step is not None]
-    step = min([DEFAULT_STEP, *hints])
+    step = min([config.defaults["engine.step"], *hints])
     if dt is not None:
         step = dt / math.ceil(dt / step * (1 - 1e-9))
     return step
@@ -81,7 +72,7 @@ def choose_engine(engine, graph):
             f"engine 'jax' cannot run block(s) {names}: their functions are not declared "
             "generic over the array namespace. Write them with xp = "
             "array_api_compat.array_namespace(x, u) instead of numpy and build them with "
-            "mrcontrol._blocks.make_block (array_api=True), or use engine='numpy' or "
+            "mrcontrol.blocks.make_block (array_api=True), or use engine='numpy' or "
             "'python-control'")
     return engine
 
@@ -244,7 +235,7 @@ def prepare(system, roads, duration, *, n=None, params=None, inputs=None, x0=Non
     if outputs is None:
         rows = tuple(range(system.noutputs))
     else:
-        from ..signals import check_signal_names
+        from ..model.signals import check_signal_names
 
         names = check_signal_names(outputs, system.output_labels, "outputs")
         if not names:
@@ -253,11 +244,13 @@ def prepare(system, roads, duration, *, n=None, params=None, inputs=None, x0=Non
         rows = tuple(system.output_labels.index(s) for s in names)
     n_samples = int(math.floor(duration / dt + 1e-9)) + 1
     need = 8 * count * n_samples * (len(rows) + (system.nstates if return_x else 0))
-    if need > MAX_RESULT_BYTES:
+    limit = config.defaults["engine.max_result_bytes"]
+    if need > limit:
         raise ValueError(
             f"the results need {need / 2**30:.1f} GiB ({count} scenario(s) x {n_samples} "
             f"samples x {len(rows)} outputs), more than the limit of "
-            f"{MAX_RESULT_BYTES / 2**30:.0f} GiB; choose fewer outputs (outputs=), a larger "
+            f"{limit / 2**30:.3g} GiB (mrcontrol.config.defaults['engine.max_result_bytes']); "
+            "choose fewer outputs (outputs=), a larger "
             "dt, a shorter duration or fewer scenarios")
     state = np.zeros((system.nstates, count))
     if x0 is not None:
@@ -287,11 +280,6 @@ def prepare(system, roads, duration, *, n=None, params=None, inputs=None, x0=Non
             "names": {lab: f"input {lab!r}" for lab in labels}}
 
 
-# Largest chunk of the JAX engine: beyond about a thousand scenarios its loop is
-# bound by memory traffic rather than arithmetic (the numpy engine, bound by
-# Python overhead per operation, takes the whole batch).
-_JAX_CHUNK = 1024
-
 # The JAX engine runs its chunks concurrently, one per core: XLA on a CPU
 # spreads one loop of a thousand scenarios poorly over cores (two chunks on
 # two threads ran 2-2.7 times faster than one after the other on the 2-core
@@ -299,30 +287,6 @@ _JAX_CHUNK = 1024
 # compiled call releases the GIL. A batch is split so that every worker has a chunk,
 # but no chunk is smaller than this (a chunk's loop has a fixed cost per step).
 _PARALLEL_MIN = 64
-
-
-#: Environment variable that sets the JAX engine's worker threads (a positive integer).
-WORKERS_VARIABLE = "MRCONTROL_JAX_WORKERS"
-
-
-def workers():
-    """Threads that run the JAX engine's chunks: ``$MRCONTROL_JAX_WORKERS`` or the cores.
-
-    Raises
-    ------
-    ValueError
-        If the variable is set to anything but a positive integer.
-    """
-    value = os.environ.get(WORKERS_VARIABLE)
-    if value is not None and value.strip():
-        if not value.strip().isdigit() or int(value) < 1:
-            raise ValueError(f"{WORKERS_VARIABLE} must be a positive integer (threads), "
-                             f"got {value!r}")
-        return int(value)
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:                               # not on Linux
-        return max(1, os.cpu_count() or 1)
 
 
 def _chunks(n, per_scenario, stage_points, largest, parallel=1):
@@ -341,7 +305,8 @@ def _chunk_plan(spec):
     per_scenario = any(isinstance(s, list) for s in spec["sources"].values())
     jax = spec["engine"] == "jax"
     return _chunks(spec["n"], per_scenario, 3 * grid.steps.size + grid.time.size,
-                   _JAX_CHUNK if jax else None, workers() if jax else 1)
+                   config.defaults["engine.jax_chunk"] if jax else None,
+                   config.jax_workers() if jax else 1)
 
 
 def problems(spec):
@@ -401,7 +366,7 @@ def run_problem(spec, run):
     """Run every chunk with ``run(problem)`` and join the results.
 
     On the JAX engine the chunks run concurrently, one per core
-    (:func:`workers`), at most that many sampled at a time; the first runs
+    (:func:`mrcontrol.config.jax_workers`), at most that many sampled at a time; the first runs
     alone while its shape is not compiled yet, so it is compiled once.
 
     Returns ``(outputs, states)`` of shapes ``(n_rows, N, n_samples)`` and
@@ -410,7 +375,7 @@ def run_problem(spec, run):
     one pair of arrays as each chunk ends.
     """
     joined = _Joined(spec["n"])
-    count = workers() if spec["engine"] == "jax" else 1
+    count = config.jax_workers() if spec["engine"] == "jax" else 1
     parts = problems(spec)              # each chunk's inputs sampled when it is reached
     if count == 1 or len(_chunk_plan(spec)[0]) == 1:    # (one chunk: on this thread)
         for start, stop, problem in parts:

@@ -11,7 +11,8 @@ e.g. JAX), :mod:`.fis` (MATLAB ``.fis`` files) and :mod:`.plotting`
 
 A toolkit, namespaced like ``skfuzzy.control``: its names are imported from
 ``mrcontrol.fuzzy``, not from the root package. The source paper's controller
-built with it (rule table, Mamdani system, block) is in :mod:`mrcontrol.paper`.
+built with it (rule table, Mamdani system, block) is
+:mod:`mrcontrol.controllers.paper_fuzzy`.
 """
 
 from .defuzz import DEFUZZ_METHODS, defuzzify
@@ -32,18 +33,3 @@ __all__ = [
     "read_fis", "write_fis", "parse_fis", "format_fis",
     "plot_membership", "plot_surface", "plot_rule_table",
 ]
-
-#: Names that moved to :mod:`mrcontrol.paper` (deprecated here).
-_MOVED = {name: "mrcontrol.paper" for name in (
-    "PAPER_INPUT_LABELS", "PAPER_OUTPUT_LABELS", "PAPER_RULE_TABLE", "paper_fuzzy_system",
-    "fuzzy_controller")}
-
-
-def __getattr__(name):
-    if name == "paper":                      # the deprecated module, which warns
-        from . import paper
-
-        return paper
-    from .._deprecation import moved_attribute
-
-    return moved_attribute(__name__, _MOVED, name)

@@ -42,7 +42,7 @@ a NaN.
 
 import numpy as np
 
-from .._checks import choice, real, real_array
+from ..blocks.checks import choice, real, real_array
 
 __all__ = ["DEFUZZ_METHODS", "SAMPLED_METHODS", "defuzzify", "aggregate_exact",
            "aggregate_grid", "aggregate_sampled", "defuzz_sampled"]

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from .._checks import choice, integer, sequence
+from ..blocks.checks import choice, integer, sequence
 from .arrayeval import ArrayEvaluator
 from .compiled import compile_fast_paths
 from .defuzz import (

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from .._checks import real
+from ..blocks.checks import real
 
 __all__ = ["MembershipFunction", "Triangular", "Trapezoidal", "Gaussian", "Gaussian2"]
 

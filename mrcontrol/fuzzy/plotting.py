@@ -8,7 +8,7 @@ constrained layout.
 import control
 import numpy as np
 
-from .._checks import integer
+from ..blocks.checks import integer
 
 __all__ = ["plot_membership", "plot_surface", "plot_rule_table"]
 

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from .._checks import choice, mapping, real, sequence
+from ..blocks.checks import choice, mapping, real, sequence
 
 __all__ = ["Rule", "RuleBase"]
 

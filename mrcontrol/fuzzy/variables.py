@@ -3,7 +3,7 @@
 
 import numpy as np
 
-from .._checks import mapping, real, sequence
+from ..blocks.checks import mapping, real, sequence
 from .membership import MembershipFunction, Trapezoidal, Triangular, _trapezoid_values
 
 __all__ = ["LinguisticVariable", "evenly_spaced_triangles"]

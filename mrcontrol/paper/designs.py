@@ -1,7 +1,7 @@
 """Tuned controllers that beat the paper on its own step.
 
 :func:`tune_for_paper` optimises a controller of the toolbox on the paper's
-car and step (:func:`mrcontrol.paper_damper`, no current-driver lag) for
+car and step (:func:`mrcontrol.paper.paper_damper`, no current-driver lag) for
 seat comfort, holding suspension travel and dynamic tyre force RMS to the
 passive car's (:func:`mrcontrol.tune`). :data:`TUNED_DESIGNS` holds the
 parameters it found, so that ``mrcontrol tune NAME`` reproduces them and the
@@ -10,10 +10,10 @@ tests can check the claim with :func:`mrcontrol.simulate`.
 
 from __future__ import annotations
 
-from .._checks import choice
+from ..blocks.checks import choice
+from ..controllers.paper_fuzzy import paper_controller
 from ..controllers.semiactive import sh_add, skyhook
-from ..tuning import tune
-from .controller import paper_controller
+from ..studies.tuning import tune
 from .scenario import PAPER_DURATION, paper_closed_loop, paper_damper, paper_step
 
 __all__ = ["TUNING_SETUPS", "TUNED_DESIGNS", "TUNING_STEP", "tuned_controller",

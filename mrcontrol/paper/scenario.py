@@ -13,10 +13,11 @@ ones fixed here are in :func:`paper_damper` and
 
 from __future__ import annotations
 
-from ..closedloop import closed_loop
+from ..controllers.paper_fuzzy import paper_controller
 from ..damper.choi import ChoiPolynomialDamper
-from ..roads import bump, step
-from .controller import paper_controller
+from ..loop.closedloop import closed_loop
+from ..roads.profiles import bump, step
+from ..studies.builders import RoadKind, register_damper_kind, register_road_kind
 
 __all__ = ["PAPER_DURATION", "PAPER_DT", "paper_step", "paper_bump", "paper_damper",
            "paper_closed_loop"]
@@ -86,3 +87,15 @@ def paper_closed_loop(controller=None, **loop_options):
     loop_options.setdefault("damper", paper_damper())
     return closed_loop(paper_controller() if controller is None else controller,
                        **loop_options)
+
+
+def _paper_road(make):
+    def build(speed, seed):
+        return make()
+    return build
+
+
+# studies name the paper's roads and damper: {"kind": "paper_step"}, damper="paper"
+register_road_kind("paper_step", RoadKind(_paper_road(paper_step), False, False))
+register_road_kind("paper_bump", RoadKind(_paper_road(paper_bump), False, False))
+register_damper_kind("paper", paper_damper)

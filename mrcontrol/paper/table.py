@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import control
 
-from ..metrics import PerformanceTable, improvement_percent, rms
-from ..plant import quarter_car
-from ..simulation import simulate
+from ..engine.simulation import simulate
+from ..metrics.basic import PerformanceTable, improvement_percent, rms
+from ..model.plant import quarter_car
 from .scenario import PAPER_DT, PAPER_DURATION, paper_closed_loop, paper_step
 
 __all__ = ["PAPER_TABLE3", "PAPER_METRICS", "paper_metrics", "paper_table", "paper_table_json"]

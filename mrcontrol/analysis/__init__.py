@@ -1,0 +1,15 @@
+"""Analysis: linear modes and transmissibility, the loop's frequency response, gradients, plots.
+
+:mod:`.linear` (modes and transmissibility of the passive car),
+:mod:`.frequency` (the amplitude-dependent frequency response of the
+semi-active loop), :mod:`.gradient` (derivatives of a metric through the
+JAX engine) and :mod:`.plotting` (time responses, controller colours).
+"""
+
+from . import frequency, gradient, linear, plotting
+from .frequency import *  # noqa: F403
+from .gradient import *  # noqa: F403
+from .linear import *  # noqa: F403
+from .plotting import *  # noqa: F403
+
+__all__ = [*linear.__all__, *frequency.__all__, *gradient.__all__, *plotting.__all__]

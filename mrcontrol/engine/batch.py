@@ -1,0 +1,157 @@
+"""Many scenarios at once: :func:`simulate_batch` on the numpy or JAX engine.
+
+One call simulates ``N`` scenarios of the same system -- one road for all or
+one road each, any block parameter as a scalar or as one value per scenario
+-- and returns a multi-trace :class:`control.TimeResponseData` (one trace per
+scenario) that :func:`mrcontrol.rms`, :func:`mrcontrol.peak` and the plots
+accept.
+
+Migration from mrcontrol 0.1: the first argument is now the *system* (for
+example ``closed_loop(skyhook())``), not a controller; ``block_params`` is
+now ``params`` (the same python-control keys); the result is a
+``TimeResponseData`` whose ``rms(batch, "a_p")`` replaces
+``batch.rms("a_p")``.
+"""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+
+from .backends import run_jax, run_numpy
+from .prepare import prepare, run_problem
+
+__all__ = ["simulate_batch"]
+
+
+def _check_system(system, road_input):
+    controller_like = isinstance(system, control.NonlinearIOSystem) and \
+        road_input not in system.input_labels and \
+        set(system.output_labels) <= {"F_desired", "i_cmd"}
+    if system is None or controller_like or not isinstance(system, control.NonlinearIOSystem):
+        raise TypeError(
+            "system must be a python-control system with a road input, e.g. "
+            "mrcontrol.closed_loop(controller) (mrcontrol.closed_loop(None) for the passive "
+            f"car); got {type(system).__name__}. Since mrcontrol 0.2 simulate_batch takes the "
+            "system, not the controller")
+
+
+def engine_response(system, spec, y, x, *, multi_trace, inputs=None):
+    """A :class:`control.TimeResponseData` from an engine run (private helper)."""
+    labels = [system.output_labels[r] for r in spec["rows"]]
+    time = spec["grid"].time
+    # a sum is finite when every value is (one pass, no mask of the whole
+    # result); only where it is not (or overflows) are the values searched
+    if not np.isfinite(np.sum(y)) and (bad := ~np.isfinite(y)).any():
+        col = int(np.argmax(bad.any(axis=(0, 1))))          # the earliest time
+        rows_bad, traces = np.nonzero(bad[:, :, col])
+        where = f" in scenario {traces[0]}" if multi_trace else ""
+        names = ", ".join(repr(labels[r]) for r in sorted(set(rows_bad)))
+        raise ValueError(
+            f"the response of {system.name!r} diverged{where}: output(s) {names} not "
+            f"finite at t = {time[col]:.6g} s (simulated with engine {spec['engine']!r}); "
+            "check the parameters and inputs, or reduce step")
+    if not multi_trace:
+        y, x = y[:, 0], (None if x is None else x[:, 0])
+    # python-control's constructor copies its arrays (np.array); the engine's are
+    # fresh and the caller's alone, so the response is checked and built on the
+    # first sample and then given the whole arrays (the copy of 10,000
+    # scenarios of 4 s took 1.8-2.6 s after a JAX run, benchmarks/engine_costs.py,
+    # and doubled the memory they need)
+    first = (slice(None),) * (y.ndim - 1) + (slice(0, 1),)
+    response = control.TimeResponseData(
+        time[:1], y[first], None if x is None else x[first],
+        None if inputs is None else inputs[..., :1], output_labels=labels,
+        input_labels=list(system.input_labels) if inputs is not None else None,
+        state_labels=system.state_labels if x is not None else None, sysname=system.name,
+        title=f"Road response of {system.name} (engine: {spec['engine']})",
+        return_x=x is not None, multi_trace=multi_trace, issiso=False,
+        trace_labels=[f"scenario {k}" for k in range(y.shape[1])] if multi_trace else None)
+    response.t, response.y, response.x, response.u = time, y, x, inputs
+    response.engine = spec["engine"]
+    return response
+
+
+def simulate_batch(system, roads, duration, *, params=None, engine=None, outputs=None,
+                   dt=1e-3, step=None, n=None, inputs=None, x0=None, road_input="x_r",
+                   return_states=False):
+    """Simulate ``N`` scenarios of one system at once, with fixed-step RK4.
+
+    Parameters
+    ----------
+    system : control.NonlinearIOSystem
+        Any system with a road input: :func:`mrcontrol.closed_loop`, a
+        plant, or an interconnect of your own.
+    roads : Road, callable or list of them
+        One road for every scenario, or one road per scenario.
+    duration : float
+        Simulated time (s), > 0.
+    params : dict, optional
+        python-control parameters keyed ``<block>_<name>`` (``plant_m_s``,
+        ``controller_c_sky``): numbers, or arrays of one value per scenario.
+        An unknown key is an error that lists the valid ones; values are
+        checked by the same rule as the block's constructor.
+    engine : {None, "numpy", "jax"}, optional
+        ``None`` picks JAX where it is installed and every block can run on
+        it, else numpy. The response records it (``response.engine``).
+    outputs : sequence of str, optional
+        Outputs to record; all by default. Fewer outputs and a larger ``dt``
+        keep large batches in memory.
+    dt : float, optional
+        Output sample period (s), a multiple of ``step``; default 1 ms.
+    step : float, optional
+        Integration step (s); by default 1 ms (``mrcontrol.config.defaults["engine.step"]``),
+        or the finer step a block declares, shortened where needed to divide
+        ``dt``; steps are cut at every road breakpoint.
+    n : int, optional
+        Number of scenarios when nothing else sets it (one road, scalar
+        parameters); default 1.
+    inputs : dict, optional
+        Other inputs of the system by name: a number or a road.
+    x0 : array_like, optional
+        Initial state, shape ``(n_states,)`` or ``(n_states, N)``; zero by
+        default.
+    road_input : str, optional
+        Name of the road input, default ``"x_r"``.
+    return_states : bool, optional
+        Also return the states.
+
+    Returns
+    -------
+    control.TimeResponseData
+        Multi-trace: ``outputs`` of shape ``(n_outputs, N, n_samples)``,
+        samples at ``0, dt, ...``; ``rms(response, "a_p")`` gives ``N``
+        values.
+
+    Raises
+    ------
+    ValueError
+        Raised before any simulation for an unknown engine or parameter key,
+        an out-of-range value, mismatched per-scenario lengths, ``n < 1``,
+        an empty road list, or results that would not fit in memory; after
+        it, if the response is not finite (the message names the signal,
+        scenario and time).
+    TypeError
+        If ``system`` is not a python-control system, ``n`` is not an
+        integer, or a road is not callable.
+
+    Examples
+    --------
+    >>> import numpy as np, mrcontrol
+    >>> loop = mrcontrol.closed_loop(mrcontrol.skyhook())
+    >>> batch = mrcontrol.simulate_batch(
+    ...     loop, mrcontrol.paper_step(), 1.0, engine="numpy",
+    ...     params={"controller_c_sky": np.array([1000.0, 3000.0])})
+    >>> mrcontrol.rms(batch, "a_p").shape
+    (2,)
+    """
+    _check_system(system, road_input)
+    spec = prepare(system, roads, duration, n=n, params=params, inputs=inputs, x0=x0,
+                   road_input=road_input, outputs=outputs, dt=dt, step=step,
+                   return_x=return_states, engine=engine)
+    if spec["engine"] == "python-control":
+        raise ValueError("simulate_batch runs on the 'numpy' or 'jax' engine; use "
+                         "mrcontrol.simulate(..., engine='python-control') per scenario")
+    run = run_jax if spec["engine"] == "jax" else run_numpy
+    y, x = run_problem(spec, run)
+    return engine_response(system, spec, y, x, multi_trace=True)

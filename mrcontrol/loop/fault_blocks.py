@@ -1,0 +1,122 @@
+"""Construction shared by the fault and fail-safe blocks (private).
+
+:func:`fault_block` builds a block from its output and update functions
+written over the array namespace ``xp`` with parameter values by short name;
+the python-control parameter keys, the :class:`~mrcontrol.blocks.BlockInfo`
+and ``block.breakpoints`` follow from one set of arguments.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+import control
+import numpy as np
+import scipy.signal
+
+from ..blocks.checks import positive, real
+from ..blocks.declaration import ParameterKeys, make_block, namespace
+
+__all__ = ["check_name", "start_time", "duration_or_inf", "active", "rebuilder",
+           "delay_realisation", "fault_block", "signal_block"]
+
+
+def check_name(value, argument):
+    """``value`` if it is a string usable as a signal or block name (an identifier).
+
+    python-control addresses signals as ``block.signal``: a name must not
+    contain dots or spaces. ``TypeError`` for a non-string, ``ValueError``
+    otherwise; the message names ``argument``.
+    """
+    if not isinstance(value, str):
+        raise TypeError(f"{argument} must be a string, got {value!r}")
+    if not value.isidentifier():
+        raise ValueError(
+            f"{argument} must be an identifier (letters, digits, '_'), got {value!r}")
+    return value
+
+
+def start_time(value, argument="t_start"):
+    """A switch time (s): a finite real number >= 0."""
+    return real(value, argument, low=0.0)
+
+
+def duration_or_inf(value, argument="duration"):
+    """A duration (s): a real number > 0, or ``inf`` (for ever)."""
+    if isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_)) \
+            and value == math.inf:
+        return math.inf
+    return positive(value, argument)
+
+
+def rebuilder(function, *args, **kwargs):
+    """``rebuild(name)`` for a block made by ``function(*args, **kwargs, name=name)``."""
+    return lambda name: function(*args, **kwargs, name=name)
+
+
+def active(xp, t, start, end=math.inf):
+    """Whether ``start <= t < end`` (a 0-d boolean, traced under jit)."""
+    t = xp.asarray(t)
+    return (t >= start) & (t < end)
+
+
+def delay_realisation(order, method):
+    """``(A, B, C, D)`` of a unit delay: ``order`` equal lags or a Padé approximant."""
+    if method == "lags":
+        a = order * (np.eye(order, k=-1) - np.eye(order))
+        b = np.zeros((order, 1))
+        b[0, 0] = order
+        c = np.zeros((1, order))
+        c[0, -1] = 1.0
+        return a, b, c, 0.0
+    num, den = control.pade(1.0, order)
+    a, b, c, d = scipy.signal.tf2ss(num, den)
+    return a, b, c, float(d[0, 0])
+
+
+def fault_block(kind, name, site, output, *, inputs, outputs, feedthrough, update=None,
+                states=(), params=None, ranges=None, constants=(), breakpoints=(),
+                rebuild=None):
+    """A fault or supervision block (shared by :mod:`.faults` and :mod:`.failsafe`).
+
+    ``output(xp, t, x, u, p)`` and ``update(xp, t, x, u, p)`` (``None``:
+    static block) get the array namespace and ``p``, the parameter values by
+    short name; ``params`` are their defaults and ``ranges`` their accepted
+    ranges (keyword arguments of :func:`mrcontrol.blocks.checks.real_array`), both
+    by short name; the python-control keys are ``f"{name}_{short}"``.
+    ``feedthrough`` maps each output to the inputs it depends on directly;
+    ``constants`` (hashable) complete the key ``(kind, inputs, outputs,
+    *constants)``; ``breakpoints`` (switch times, s) become
+    ``block.breakpoints``; ``rebuild(name)`` is the same block under another
+    name. Returns the :func:`mrcontrol.blocks.make_block` block.
+    """
+    keys = ParameterKeys(name, dict(params or {}))
+    stateful = bool(states)
+    values = keys.values
+
+    def outfcn(t, x, u, params):
+        xp = namespace(x, u) if stateful else namespace(u)
+        return output(xp, t, x, u, values(params))
+
+    updfcn = None
+    if update is not None:
+        def updfcn(t, x, u, params):
+            return update(namespace(x, u), t, x, u, values(params))
+
+    block = make_block(
+        updfcn, outfcn, inputs=inputs, outputs=outputs, states=states, name=name,
+        params=keys.defaults,
+        feedthrough=feedthrough,
+        param_ranges=keys.ranges(ranges or {}),
+        rebuild=rebuild, key=(kind, tuple(inputs), tuple(outputs), *constants), site=site)
+    block.breakpoints = tuple(float(b) for b in breakpoints)
+    return block
+
+
+def signal_block(kind, name, site, signal, output, *, feedthrough=True, **options):
+    """A block whose one input and one output are ``signal`` (see :func:`fault_block`)."""
+    signal = check_name(signal, "signal")
+    return fault_block(kind, check_name(name, "name"), site, output, inputs=[signal],
+                       outputs=[signal], feedthrough={signal: (signal,) if feedthrough else ()},
+                       **options)

@@ -1,0 +1,20 @@
+"""Studies: comparison, tuning, and sweeps of controller x road x speed x parameter x seed.
+
+:mod:`.comparison` (:func:`compare`, :func:`compare_on_roads`),
+:mod:`.tuning` (:func:`tune`), :mod:`.run` (:func:`study`, in-process or on
+dask), :mod:`.spec` (:class:`StudySpec`, plain data and TOML),
+:mod:`.plan`, :mod:`.builders`, :mod:`.parts` (how a spec becomes chunks of
+simulations), :mod:`.store` (the output folder) and :mod:`.results`
+(summaries and plots of a study's table).
+"""
+
+from . import comparison, comparison_plots, results, run, spec, tuning
+from .comparison import *  # noqa: F403
+from .comparison_plots import *  # noqa: F403
+from .results import *  # noqa: F403
+from .run import *  # noqa: F403
+from .spec import *  # noqa: F403
+from .tuning import *  # noqa: F403
+
+__all__ = [*comparison.__all__, *comparison_plots.__all__, *tuning.__all__, *run.__all__, *spec.__all__,
+           *results.__all__]

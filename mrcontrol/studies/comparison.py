@@ -1,0 +1,428 @@
+"""Side-by-side comparison of controllers: one road, or ISO 8608 classes and speeds.
+
+Metrics are asked for as ``{key: (signal, "rms" | "peak", label)}`` or by the
+names of the metric registry (``"rms:a_p"``, ``"a_w"``, ``"tyre_load_ratio"``;
+see :func:`mrcontrol.evaluate_metric`). Tyre lift-off is never silent: every
+comparison measures the time each controller's tyre spends off the ground
+and warns, naming the controllers, when it is not zero.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import warnings
+
+import control
+import numpy as np
+
+from ..blocks.checks import integer, mapping, positive, real
+from ..controllers import CONTROLLERS
+from ..engine.batch import simulate_batch
+from ..engine.simulation import simulate
+from ..loop.closedloop import closed_loops
+from ..metrics.basic import (
+    COMPARISON_METRICS,
+    PerformanceTable,
+    improvement_percent,
+    response_metrics,
+)
+from ..metrics.registry import evaluate_metric, get_metric
+from ..metrics.roadholding import tyre_load_ratio, tyre_off_ground_time
+from ..model.params import QuarterCarParams
+from ..roads.iso8608 import iso8608_road
+from ..roads.profiles import check_road
+from .comparison_plots import plot_comparison, plot_improvements
+
+__all__ = ["Comparison", "compare",
+           "compare_on_roads", "ROAD_METRICS"]
+
+#: Metrics of :func:`compare_on_roads` by default: comfort (ISO 2631-1 ``a_w``
+#: and VDV of the seat) and road holding.
+ROAD_METRICS = ("a_w", "vdv", "tyre_load_ratio", "tyre_off_ground_time")
+
+#: Registered metrics that depend on the car's static load.
+_LOAD_METRICS = {"tyre_load_ratio": tyre_load_ratio,
+                 "tyre_off_ground_time": tyre_off_ground_time}
+
+
+class _Table(PerformanceTable):
+    """A :class:`PerformanceTable` whose changes are ``nan`` against a zero baseline.
+
+    A time off the ground is often zero for the baseline: the change of a
+    zero against a zero is 0 %, of anything else against a zero ``nan``
+    (``None`` in :meth:`to_dict`, so the JSON stays standard).
+    """
+
+    def improvement(self, column):
+        if self.baseline is None or column not in self.values:
+            return super().improvement(column)      # raises the usual errors
+        base, values = self.values[self.baseline], self.values[column]
+        return {m: (0.0 if values[m] == 0 else math.nan) if base[m] == 0
+                else improvement_percent(values[m], base[m]) for m in self.metrics}
+
+    def to_dict(self):
+        out = super().to_dict()
+        if out["improvement_percent"] is not None:
+            out["improvement_percent"] = {
+                c: {m: None if math.isnan(v) else v for m, v in changes.items()}
+                for c, changes in out["improvement_percent"].items()}
+        return out
+
+
+class Comparison:
+    """Result of :func:`compare`: the metrics table and every response.
+
+    Attributes
+    ----------
+    table : PerformanceTable
+        Metrics by controller, with changes against the baseline (``nan``
+        where the baseline is zero and the value is not).
+    responses : dict of control.TimeResponseData
+        Time responses by controller name.
+    road : Road
+        The road every controller was simulated on.
+    off_ground : dict of float
+        Time (s) each controller's tyre spent off the ground
+        (:func:`mrcontrol.metrics.tyre_off_ground_time`); empty if the systems have
+        no ``tyre_force`` output.
+
+    Raises
+    ------
+    TypeError
+        If ``table`` is not a :class:`PerformanceTable`, ``responses`` not a
+        dict of :class:`control.TimeResponseData` by name, ``road`` not a
+        road (a callable of time) or ``off_ground`` not a dict by name.
+    ValueError
+        If a time off the ground is negative or not finite.
+
+    Notes
+    -----
+    Its figures are :meth:`plot` (:func:`plot_comparison`) and
+    :meth:`plot_improvements`.
+    """
+
+    def __init__(self, table, responses, road, off_ground=None):
+        if not isinstance(table, PerformanceTable):
+            raise TypeError(f"table must be a PerformanceTable, got {type(table).__name__}")
+        responses = mapping(responses, "responses")
+        if not all(isinstance(k, str) and isinstance(r, control.TimeResponseData)
+                   for k, r in responses.items()):
+            raise TypeError("responses must be a dict {name: control.TimeResponseData}, got "
+                            f"{ {k: type(r).__name__ for k, r in responses.items()} }")
+        off_ground = mapping({} if off_ground is None else off_ground, "off_ground")
+        if not all(isinstance(k, str) for k in off_ground):
+            raise TypeError(f"off_ground must be keyed by controller name, got {off_ground!r}")
+        self.table = table
+        self.responses = responses
+        self.road = check_road(road)
+        self.off_ground = {k: real(t, f"off_ground[{k!r}]", low=0.0)
+                           for k, t in off_ground.items()}
+
+    def plot(self, signals=("x_r", "a_p", "x_p"), **kwargs):
+        """Overlay the time histories: :func:`plot_comparison`."""
+        return plot_comparison(self, signals, **kwargs)
+
+    def plot_improvements(self, metrics=None, ax=None):
+        """Bar chart of each controller's change against the baseline: :func:`plot_improvements`."""
+        return plot_improvements(self, metrics, ax)
+
+    def improvement(self, name):
+        """Changes (%) of controller ``name`` against the baseline, by metric."""
+        return self.table.improvement(name)
+
+    def to_dict(self):
+        """The table as a plain ``dict`` (see :meth:`PerformanceTable.to_dict`)."""
+        return self.table.to_dict()
+
+    def to_json(self, **kwargs):
+        """The table as JSON text (``kwargs`` go to :func:`json.dumps`)."""
+        return self.table.to_json(**kwargs)
+
+    def __str__(self):
+        return str(self.table)
+
+    def __repr__(self):
+        return f"Comparison(controllers={list(self.responses)}, road={self.road!r})"
+
+    def _repr_html_(self):
+        return self.table._repr_html_()
+
+
+def _static_load(car, params):
+    """The static tyre load of ``car`` with the mass overrides of ``params``."""
+    car = QuarterCarParams.coerce(car)
+    masses = {key[len("plant_"):]: value for key, value in (params or {}).items()
+              if key in ("plant_m_p", "plant_m_s", "plant_m_us")}
+    for key, value in masses.items():
+        if np.ndim(value):
+            raise ValueError(f"plant_{key}: a comparison takes one mass for every scenario, "
+                             f"got {value!r}")
+    return car.replace(**masses).static_load if masses else car.static_load
+
+
+def _metric_specs(metrics):
+    """``[(key, label, (kind, spec))]`` from a dict or registry names (private)."""
+    if metrics is None:
+        specs = _metric_specs(COMPARISON_METRICS)
+        return [*specs, *_metric_specs(["tyre_off_ground_time"])]
+    if isinstance(metrics, dict):
+        items = list(metrics.items())
+    else:
+        names = [metrics] if isinstance(metrics, str) else list(metrics)
+        items = [(name, name) for name in names]
+    if not items:
+        raise ValueError("metrics must name at least one metric")
+    specs = []
+    for key, spec in items:
+        if isinstance(spec, str):
+            metric = get_metric(spec)          # unknown names raise, listing the known ones
+            label = f"{metric.label} ({metric.unit})" if metric.unit else metric.label
+            specs.append((str(key), label, ("name", spec)))
+        else:
+            label = spec[2] if len(spec) > 2 else key
+            specs.append((str(key), label, ("dict", {key: spec})))
+    return specs
+
+
+def _evaluate(response, specs, load):
+    """``{key: value}`` of every metric of ``specs`` on a (batch) response."""
+    default = QuarterCarParams().static_load
+    values = {}
+    for key, _, (kind, spec) in specs:
+        if kind == "dict":
+            values[key] = response_metrics(response, spec)[key]
+        elif spec in _LOAD_METRICS and load != default:
+            values[key] = _LOAD_METRICS[spec](response, static_load=load)
+        else:
+            values[key] = evaluate_metric(response, spec)
+    return values
+
+
+def _warn_lift_off(lifts, loop_options, stacklevel=3):
+    """Warn, naming every controller whose tyre left the ground (``{name: text}``)."""
+    if not lifts:
+        return
+    hint = "" if loop_options.get("tyre") == "unilateral" else (
+        "; the linear tyre keeps pulling the wheel there, so its force is not physical: "
+        "closed_loop(..., tyre='unilateral') models the lift-off")
+    warnings.warn(
+        "the tyre left the ground for " + "; ".join(f"{n} ({t})" for n, t in lifts.items())
+        + hint, UserWarning, stacklevel=stacklevel)
+
+
+def compare(controllers, road, duration, *, baseline="passive", metrics=None, damper=None,
+            car=None, params=None, engine=None, dt=1e-3, solve_ivp_kwargs=None,
+            **loop_options):
+    """Simulate several controllers on the same road and tabulate their metrics.
+
+    Parameters
+    ----------
+    controllers : sequence of str, or dict
+        Controller names of :data:`mrcontrol.CONTROLLERS`, or
+        ``{name: controller}`` where a controller is a block (wired with
+        :func:`mrcontrol.closed_loop`), ``None`` (the passive car), a name, or
+        an already wired system with input ``x_r``.
+    road : Road or callable
+        The road, e.g. :func:`mrcontrol.paper_step`.
+    duration : float
+        Simulated time (s).
+    baseline : str or None, optional
+        Name of the controller the others are compared with (default
+        ``"passive"``); it is added if missing and a known name.
+    metrics : sequence of str, or dict, optional
+        Names of the metric registry (``["rms:a_p", "a_w", "tyre_load_ratio",
+        "tyre_off_ground_time"]``, see :func:`mrcontrol.evaluate_metric`),
+        or ``{key: (signal, "rms" | "peak", label)}`` (a value may also be a
+        registry name). By default :data:`mrcontrol.metrics.COMPARISON_METRICS` and
+        ``"tyre_off_ground_time"``. The tyre metrics use the static load of
+        ``car`` with the masses of ``params``.
+    damper : optional
+        Damper block or model for every closed loop (see
+        :func:`mrcontrol.closed_loop`).
+    car : QuarterCarParams, optional
+        Plant parameters of the closed loops built here.
+    params : dict, optional
+        python-control parameter values for every simulation, keyed
+        ``<block>_<name>`` (e.g. ``{"plant_m_s": 400.0}``); a key unknown
+        to a system is an error.
+    engine : {None, "python-control", "numpy", "jax"}, optional
+        Engine of :func:`mrcontrol.simulate`; the fastest available by
+        default.
+    dt : float, optional
+        Output sample period (s).
+    solve_ivp_kwargs : dict, optional
+        Solver options for the python-control engine.
+    **loop_options
+        Passed to :func:`mrcontrol.closed_loop`.
+
+    Returns
+    -------
+    Comparison
+        Its ``off_ground`` holds every controller's time off the ground.
+
+    Raises
+    ------
+    ValueError
+        If a controller or metric name is unknown (the message lists them),
+        the baseline is not among the controllers, or the road or duration
+        is invalid.
+
+    Warns
+    -----
+    UserWarning
+        If a tyre left the ground, naming the controllers and their times
+        off the ground (measured whatever ``metrics`` asks for).
+
+    Examples
+    --------
+    >>> import mrcontrol
+    >>> result = mrcontrol.compare(["passive", "skyhook_on_off"],
+    ...                            mrcontrol.paper_step(), 1.0)
+    >>> sorted(result.responses)
+    ['passive', 'skyhook_on_off']
+    """
+    road = check_road(road)
+    specs = _metric_specs(metrics)
+    if isinstance(controllers, str):
+        controllers = [controllers]
+    if not isinstance(controllers, dict):
+        try:
+            controllers = list(controllers)
+        except TypeError:
+            raise TypeError("controllers must be a name, a sequence of names or a dict "
+                            f"{{name: controller}}, got {controllers!r}") from None
+    if not controllers:
+        raise ValueError("controllers must name at least one controller to compare; "
+                         f"available controllers are {', '.join(CONTROLLERS)}")
+    if baseline is not None and baseline not in controllers and baseline in CONTROLLERS:
+        controllers = ({baseline: baseline, **controllers} if isinstance(controllers, dict)
+                       else [baseline, *controllers])
+    systems = closed_loops(controllers, damper=damper, car=car, **loop_options)
+    if baseline is not None and baseline not in systems:
+        raise ValueError(
+            f"baseline {baseline!r} is not among the controllers {', '.join(systems)}")
+    load = _static_load(car, params)
+    options = {"solve_ivp_kwargs": solve_ivp_kwargs} if engine == "python-control" else {}
+    responses = {name: simulate(system, road, duration, dt=dt, engine=engine, params=params,
+                                **options)
+                 for name, system in systems.items()}
+    values = {name: _evaluate(resp, specs, load) for name, resp in responses.items()}
+    off_ground = {name: float(tyre_off_ground_time(resp, static_load=load))
+                  for name, resp in responses.items() if "tyre_force" in resp.output_labels}
+    _warn_lift_off({n: f"{t * 1e3:.1f} ms" for n, t in off_ground.items() if t > 0},
+                   loop_options)
+    table = _Table(values, baseline=baseline, labels={key: label for key, label, _ in specs},
+                   title=f"Comparison on {road!r}, {duration:g} s")
+    return Comparison(table, responses, road, off_ground)
+
+
+def compare_on_roads(controllers, road_classes=("A", "B", "C", "D", "E"), speeds=(10, 20, 30),
+                     duration=5.0, *, seeds=(0,), metrics=ROAD_METRICS, damper=None, car=None,
+                     params=None, engine=None, outputs=None, dt=1e-3, as_frame=None,
+                     **loop_options):
+    """Every controller on ISO 8608 roads of several classes and speeds, tabulated.
+
+    The scenarios are every (class, speed, seed): the road
+    ``iso8608_road(road_class, speed, speed * duration, seed=seed)``, as
+    long as the distance driven. Each controller runs all of them in one
+    :func:`mrcontrol.simulate_batch` call. One seed gives every class the
+    same profile up to its scale (a factor 2 per class), so the classes
+    differ in amplitude only, which isolates a controller's nonlinearity.
+
+    Parameters
+    ----------
+    controllers : sequence of str, or dict
+        As for :func:`compare` (names, blocks, ``None`` or wired systems).
+    road_classes : str or sequence of str, optional
+        ISO 8608 classes (``"ABCDE"`` or ``("A", "B")``), default A-E.
+    speeds : sequence of float, optional
+        Speeds (m/s), > 0; default 10, 20 and 30.
+    duration : float, optional
+        Simulated time (s), default 5; the comfort weighting needs >= 2.5 s.
+    seeds : int or sequence of int, optional
+        Seeds of the roads' phases, default ``(0,)``.
+    metrics : sequence of str, optional
+        Registry names (:func:`mrcontrol.evaluate_metric`); default
+        :data:`ROAD_METRICS`.
+    damper, car : optional
+        Damper and plant parameters of the loops built here.
+    params : dict, optional
+        python-control parameters, the same for every scenario.
+    engine : {None, "numpy", "jax"}, optional
+        Engine of :func:`mrcontrol.simulate_batch`.
+    outputs : sequence of str, optional
+        Signals to record, all by default; name only those the metrics need
+        to save memory (``tyre_force`` is added for the lift-off check).
+    dt : float, optional
+        Output sample period (s), default 1 ms.
+    as_frame : bool or None, optional
+        ``True``: a :class:`pandas.DataFrame`; ``False``: a ``dict``;
+        ``None`` (default): a DataFrame if pandas is importable, else a dict.
+    **loop_options
+        Passed to :func:`mrcontrol.closed_loop`.
+
+    Returns
+    -------
+    pandas.DataFrame or dict of numpy.ndarray
+        One row per controller and scenario; columns ``controller``,
+        ``road_class``, ``speed``, ``seed`` and one per metric. Average the
+        seeds with ``frame.groupby(["controller", "road_class",
+        "speed"]).mean(numeric_only=True)``.
+
+    Raises
+    ------
+    ValueError
+        If a controller, class or metric is unknown, a speed or the
+        duration is not > 0, or a list is empty.
+    ImportError
+        If ``as_frame=True`` and pandas is not installed.
+
+    Warns
+    -----
+    UserWarning
+        If a tyre left the ground, naming the controllers and the worst
+        class and speed of each.
+    """
+    road_classes = list(road_classes)        # "ABCDE" or ("A", "B"): one letter each
+    speeds = [positive(v, "speed") for v in np.atleast_1d(speeds).tolist()]
+    seeds = [integer(s, "seed") for s in ([seeds] if np.ndim(seeds) == 0 else list(seeds))]
+    duration = positive(duration, "duration")
+    if not (road_classes and speeds and seeds):
+        raise ValueError("road_classes, speeds and seeds must not be empty")
+    specs = _metric_specs(ROAD_METRICS if metrics is None else metrics)
+    if any(kind != "name" for _, _, (kind, _) in specs):
+        raise ValueError("compare_on_roads takes registry metric names, e.g. ['a_w', 'vdv']")
+    if as_frame is not False:
+        try:
+            import pandas
+        except ImportError:
+            if as_frame:
+                raise
+            as_frame = False
+    scenarios = list(itertools.product(road_classes, speeds, seeds))
+    roads = [iso8608_road(c, v, v * duration, seed=s) for c, v, s in scenarios]
+    systems = closed_loops(controllers, damper=damper, car=car, **loop_options)
+    load = _static_load(car, params)
+    columns = {"controller": [], "road_class": [], "speed": [], "seed": [],
+               **{key: [] for key, _, _ in specs}}
+    lifts = {}
+    for name, system in systems.items():
+        record = outputs
+        if outputs is not None and "tyre_force" in system.output_labels:
+            record = list(dict.fromkeys([*outputs, "tyre_force"]))    # lift-off is checked
+        batch = simulate_batch(system, roads, duration, params=params, engine=engine,
+                               outputs=record, dt=dt)
+        for key, value in _evaluate(batch, specs, load).items():
+            columns[key].append(np.broadcast_to(value, len(roads)))
+        if "tyre_force" in batch.output_labels:
+            off = np.atleast_1d(tyre_off_ground_time(batch, static_load=load))
+            if off.max() > 0:
+                c, v, _ = scenarios[int(np.argmax(off))]
+                lifts[name] = f"{off.max() * 1e3:.0f} ms on class {c} at {v:g} m/s"
+        columns["controller"].append([name] * len(roads))
+        for k, column in enumerate(("road_class", "speed", "seed")):
+            columns[column].append([scenario[k] for scenario in scenarios])
+    _warn_lift_off(lifts, loop_options)
+    table = {key: np.concatenate(parts) for key, parts in columns.items()}
+    return pandas.DataFrame(table) if as_frame is not False else table
