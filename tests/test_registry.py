@@ -131,7 +131,7 @@ def test_register_a_metric_in_one_call(scratch_metric):
         register_metric(scratch_metric, _seat_peak_to_rms)
     register_metric(scratch_metric, _seat_peak_to_rms, unit="-", replace=True)
     assert METRICS[scratch_metric].unit == "-"
-    with pytest.raises(ValueError, match="no colon"):
+    with pytest.raises(ValueError, match="must be an identifier"):
         register_metric("bad:name", _seat_peak_to_rms)
     with pytest.raises(TypeError, match="callable"):
         register_metric("not_callable", 3.0)

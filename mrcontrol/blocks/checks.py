@@ -76,15 +76,18 @@ def integer(value, name, *, low=None, high=None):
 
 
 def block_name(value, name="name"):
-    """A python-control system name: a non-empty string without dots.
+    """A name of a block, signal or metric: an identifier (letters, digits, ``_``).
 
-    python-control addresses signals as ``system.signal``, so a dot in a name
-    would make its signals unreachable.
+    The one name rule of the toolbox. python-control addresses signals as
+    ``system.signal`` and block parameters as ``<block>_<name>``; study
+    tables name columns ``<metric>:<signal>``: a dot, colon or space in a
+    name would make it ambiguous.
     """
     if not isinstance(value, str):
         raise TypeError(f"{name} must be a string, got {value!r}")
-    if not value or "." in value:
-        raise ValueError(f"{name} must be a non-empty string without '.', got {value!r}")
+    if not value.isidentifier():
+        raise ValueError(f"{name} must be an identifier (letters, digits and '_', not "
+                         f"starting with a digit), got {value!r}")
     return value
 
 

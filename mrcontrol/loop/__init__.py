@@ -7,7 +7,7 @@ driver and damper (:func:`closed_loop`, the one wiring of the loop),
 built, and :mod:`.safety` (:func:`failsafe`) supervises the command.
 """
 
-from . import closedloop, fault_blocks, faults, parts, safety
+from . import closedloop, fault_blocks, faults, parts, safety  # noqa: F401  (modules)
 from .closedloop import *  # noqa: F403
 from .faults import *  # noqa: F403
 from .safety import *  # noqa: F403

@@ -177,14 +177,14 @@ class LoopBlocks:
         return f"{faults[-1].name}.i" if faults else "driver.i"
 
 
-def loop_blocks(controller, damper=None, params=None, *, i_max=None, inverse_model=None,
+def loop_blocks(controller, damper=None, car=None, *, i_max=None, inverse_model=None,
                 driver_time_constant=None, sensor_bandwidth=DEFAULT_SENSOR_BANDWIDTH,
                 branch=None, faults=None, failsafe=None, tyre="linear"):
     """Build (but do not wire) the blocks of a semi-active quarter car.
 
     Parameters
     ----------
-    controller, damper, params, i_max, inverse_model, driver_time_constant, \
+    controller, damper, car, i_max, inverse_model, driver_time_constant, \
 sensor_bandwidth, branch, faults, failsafe, tyre
         As for :func:`closed_loop`.
 
@@ -192,7 +192,7 @@ sensor_bandwidth, branch, faults, failsafe, tyre
     -------
     LoopBlocks
     """
-    plant = quarter_car(params, name="plant", tyre=tyre)
+    plant = quarter_car(car, name="plant", tyre=tyre)
     if isinstance(controller, str):
         controller = make_controller(controller, argument="controller")
     if controller is None:
@@ -212,7 +212,7 @@ sensor_bandwidth, branch, faults, failsafe, tyre
             f"controller {controller.name!r} reads {unknown}, which no sensor provides; "
             f"available signals are {', '.join(SENSOR_SIGNALS)}")
     controller = renamed(controller, "controller")
-    damper, inverse, default_i_max = _damper_and_inverse(damper, inverse_model, branch, params,
+    damper, inverse, default_i_max = _damper_and_inverse(damper, inverse_model, branch, car,
                                                          kind)
     i_max = default_i_max if i_max is None else i_max
     driver = current_driver(i_max=i_max, time_constant=driver_time_constant, name="driver")
@@ -231,7 +231,7 @@ sensor_bandwidth, branch, faults, failsafe, tyre
                       faults=_check_faults(faults, controller))
 
 
-def closed_loop(controller, damper=None, params=None, *, i_max=None, inverse_model=None,
+def closed_loop(controller, damper=None, car=None, *, i_max=None, inverse_model=None,
                 driver_time_constant=None, sensor_bandwidth=DEFAULT_SENSOR_BANDWIDTH,
                 branch=None, faults=None, failsafe=None, tyre="linear", sample_time=None,
                 name="closed_loop"):
@@ -253,8 +253,9 @@ def closed_loop(controller, damper=None, params=None, *, i_max=None, inverse_mod
         ``F_MR`` convention, turned into a current by the inverse model) or
         ``i_cmd`` (a current command in A). ``None`` gives the passive car
         without MR damper (the paper's "uncontrolled" car: only ``c_s``).
-        The block is renamed ``controller``, so its parameters are
-        ``controller_*`` in the loop whatever its own name.
+        The block is renamed ``controller``: the parameters of a block made
+        with :func:`mrcontrol.blocks.make_block` (every toolbox controller)
+        are then ``controller_*`` in the loop whatever its own name.
     damper : DamperModel or control.NonlinearIOSystem, optional
         A damper model (:class:`mrcontrol.damper.DamperModel`:
         ``ChoiPolynomialDamper(...)``, ``SpencerBoucWen()`` or a user's),
@@ -265,10 +266,10 @@ def closed_loop(controller, damper=None, params=None, *, i_max=None, inverse_mod
         paired with the inverse of the damper's own model (a block of
         :func:`mrcontrol.damper.mr_damper` carries its model), never silently with
         another one's.
-    params : QuarterCarParams, optional
-        Plant parameters; the paper's by default. (Per-simulation overrides
-        are python-control parameters, e.g. ``{"plant_m_s": 400.0}``, given
-        to :func:`mrcontrol.simulate`.)
+    car : QuarterCarParams or dict, optional
+        Plant parameters; the paper's by default. Per-simulation overrides
+        are python-control parameters, ``params={"plant_m_s": 400.0}`` of
+        :func:`mrcontrol.simulate`.
     i_max : float, optional
         Largest coil current (A); the inverse model's ``i_max`` (2 A) by
         default.
@@ -346,7 +347,7 @@ def closed_loop(controller, damper=None, params=None, *, i_max=None, inverse_mod
     if sample_time is not None:
         sample_time = at_most(positive(sample_time, "sample_time"), MAX_SAMPLE_TIME,
                               "sample_time")
-    blocks = loop_blocks(controller, damper, params, i_max=i_max, inverse_model=inverse_model,
+    blocks = loop_blocks(controller, damper, car, i_max=i_max, inverse_model=inverse_model,
                          driver_time_constant=driver_time_constant,
                          sensor_bandwidth=sensor_bandwidth, branch=branch, faults=faults,
                          failsafe=failsafe, tyre=tyre)
@@ -379,7 +380,7 @@ def closed_loop(controller, damper=None, params=None, *, i_max=None, inverse_mod
         outputs=[*labels, *extra], name=name)
 
 
-def mr_quarter_car(damper=None, driver=None, params=None, name="mr_car", *, tyre="linear"):
+def mr_quarter_car(damper=None, driver=None, car=None, name="mr_car", *, tyre="linear"):
     """Plant + current driver + MR damper, interconnected by signal names.
 
     Parameters
@@ -394,7 +395,7 @@ def mr_quarter_car(damper=None, driver=None, params=None, name="mr_car", *, tyre
     driver : control.NonlinearIOSystem, optional
         A block with input ``i_cmd`` and output ``i``; default
         :func:`mrcontrol.damper.current_driver` (saturation to [0, 2] A, no lag).
-    params : QuarterCarParams or dict, optional
+    car : QuarterCarParams or dict, optional
         Plant parameters, passed to :func:`mrcontrol.quarter_car`.
     name : str, optional
         System name, default ``"mr_car"``.
@@ -429,7 +430,7 @@ def mr_quarter_car(damper=None, driver=None, params=None, name="mr_car", *, tyre
     if not isinstance(damper, control.InputOutputSystem):
         model = as_damper_model(damper, "damper")
         two_branch = _two_branch(model) and getattr(model, "branch", None) is None
-        damper = mr_damper(model, branch=loop_branch(model, params) if two_branch else None)
+        damper = mr_damper(model, branch=loop_branch(model, car) if two_branch else None)
     driver = current_driver() if driver is None else driver
     for argument, block, ins, outs in (("damper", damper, ("v_rel", "i"), ("F_MR",)),
                                        ("driver", driver, ("i_cmd",), ("i",))):
@@ -440,7 +441,7 @@ def mr_quarter_car(damper=None, driver=None, params=None, name="mr_car", *, tyre
         missing += [s for s in outs if s not in block.output_labels]
         if missing:
             raise ValueError(f"{argument}: block {block.name!r} lacks the signals {missing}")
-    plant = quarter_car(params, tyre=tyre)
+    plant = quarter_car(car, tyre=tyre)
     outputs = list(plant.output_labels) + ["F_MR", "i"]
     return control.interconnect([plant, driver, damper], inputs=["x_r", "i_cmd"],
                                 outputs=outputs, name=name)
@@ -457,7 +458,7 @@ def closed_loops(controllers, *, damper=None, car=None, **loop_options):
         values are names, controller blocks, ``None`` (passive) or systems
         already wired (anything with a road input ``x_r``, used as it is).
     damper, car, **loop_options
-        Passed to :func:`closed_loop` (``car`` as its ``params``).
+        Passed to :func:`closed_loop`.
 
     Returns
     -------
@@ -494,6 +495,6 @@ def closed_loops(controllers, *, damper=None, car=None, **loop_options):
                             f"block, got {type(controller).__name__}")
         if controller is None or isinstance(controller, str) or \
                 "x_r" not in controller.input_labels:
-            controller = closed_loop(controller, damper=damper, params=car, **loop_options)
+            controller = closed_loop(controller, damper=damper, car=car, **loop_options)
         systems[str(name)] = controller
     return systems

@@ -15,26 +15,11 @@ import control
 import numpy as np
 import scipy.signal
 
-from ..blocks.checks import positive, real
+from ..blocks.checks import block_name, positive, real
 from ..blocks.declaration import ParameterKeys, make_block, namespace
 
-__all__ = ["check_name", "start_time", "duration_or_inf", "active", "rebuilder",
+__all__ = ["start_time", "duration_or_inf", "active", "rebuilder",
            "delay_realisation", "fault_block", "signal_block"]
-
-
-def check_name(value, argument):
-    """``value`` if it is a string usable as a signal or block name (an identifier).
-
-    python-control addresses signals as ``block.signal``: a name must not
-    contain dots or spaces. ``TypeError`` for a non-string, ``ValueError``
-    otherwise; the message names ``argument``.
-    """
-    if not isinstance(value, str):
-        raise TypeError(f"{argument} must be a string, got {value!r}")
-    if not value.isidentifier():
-        raise ValueError(
-            f"{argument} must be an identifier (letters, digits, '_'), got {value!r}")
-    return value
 
 
 def start_time(value, argument="t_start"):
@@ -106,9 +91,9 @@ def fault_block(kind, name, site, output, *, inputs, outputs, feedthrough, updat
 
     block = make_block(
         updfcn, outfcn, inputs=inputs, outputs=outputs, states=states, name=name,
-        params=keys.defaults,
+        params=keys,
         feedthrough=feedthrough,
-        param_ranges=keys.ranges(ranges or {}),
+        param_ranges=ranges,
         rebuild=rebuild, key=(kind, tuple(inputs), tuple(outputs), *constants), site=site)
     block.breakpoints = tuple(float(b) for b in breakpoints)
     return block
@@ -116,7 +101,7 @@ def fault_block(kind, name, site, output, *, inputs, outputs, feedthrough, updat
 
 def signal_block(kind, name, site, signal, output, *, feedthrough=True, **options):
     """A block whose one input and one output are ``signal`` (see :func:`fault_block`)."""
-    signal = check_name(signal, "signal")
-    return fault_block(kind, check_name(name, "name"), site, output, inputs=[signal],
+    signal = block_name(signal, "signal")
+    return fault_block(kind, block_name(name, "name"), site, output, inputs=[signal],
                        outputs=[signal], feedthrough={signal: (signal,) if feedthrough else ()},
                        **options)

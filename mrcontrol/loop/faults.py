@@ -35,10 +35,9 @@ import math
 
 import numpy as np
 
-from ..blocks.checks import choice, integer, positive, real
+from ..blocks.checks import block_name, choice, integer, positive, real
 from .fault_blocks import (
     active,
-    check_name,
     delay_realisation,
     duration_or_inf,
     rebuilder,
@@ -123,7 +122,7 @@ def sensor_noise(signal, rms, bandwidth=100.0, seed=0, *, components=32, name=No
     ValueError
         If an argument is out of its range.
     """
-    name = f"noise_{check_name(signal, 'signal')}" if name is None else name
+    name = f"noise_{block_name(signal, 'signal')}" if name is None else name
     rms = real(rms, "rms", low=0.0)
     bandwidth = real(bandwidth, "bandwidth", low=0.0, high=1e6, low_open=True)
     seed = integer(seed, "seed", low=0)
@@ -170,7 +169,7 @@ def sensor_bias(signal, offset, *, name=None):
     ValueError
         If ``offset`` is not finite or a name is not an identifier.
     """
-    name = f"bias_{check_name(signal, 'signal')}" if name is None else name
+    name = f"bias_{block_name(signal, 'signal')}" if name is None else name
     offset = real(offset, "offset")
 
     def term(xp, t, p):
@@ -208,7 +207,7 @@ def sensor_drift(signal, rate, t_start=0.0, *, name=None):
     ValueError
         If an argument is out of its range.
     """
-    name = f"drift_{check_name(signal, 'signal')}" if name is None else name
+    name = f"drift_{block_name(signal, 'signal')}" if name is None else name
     rate = real(rate, "rate")
     t_start = start_time(t_start)
 
@@ -263,7 +262,7 @@ def sensor_dropout(signal, t_start, duration=math.inf, mode="nan", *,
     ValueError
         If an argument is out of its range or ``mode`` is unknown.
     """
-    name = f"dropout_{check_name(signal, 'signal')}" if name is None else name
+    name = f"dropout_{block_name(signal, 'signal')}" if name is None else name
     t_start = start_time(t_start)
     duration = duration_or_inf(duration)
     mode = choice(mode, "mode", ("nan", "hold"))
@@ -330,7 +329,7 @@ def sensor_delay(signal, delay, order=4, method="lags", *, name=None):
     ValueError
         If an argument is out of its range or ``method`` is unknown.
     """
-    name = f"delay_{check_name(signal, 'signal')}" if name is None else name
+    name = f"delay_{block_name(signal, 'signal')}" if name is None else name
     delay = positive(delay, "delay")
     order = integer(order, "order", low=1, high=_MAX_DELAY_ORDER)
     method = choice(method, "method", DELAY_METHODS)

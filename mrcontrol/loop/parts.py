@@ -127,7 +127,7 @@ def _two_branch(model):
     return callable(getattr(model, "with_branch", None))
 
 
-def _damper_and_inverse(damper, inverse_model, branch, params, kind):
+def _damper_and_inverse(damper, inverse_model, branch, car, kind):
     """The damper block, the inverse's model (``None`` without one), the default i_max.
 
     Each damper is paired with the inverse of its own model: a model given
@@ -148,7 +148,7 @@ def _damper_and_inverse(damper, inverse_model, branch, params, kind):
     if not explicit:
         unbranched = [m for m in (inverse_model, None if block is not None else model)
                       if _two_branch(m) and getattr(m, "branch", None) is None]
-        branch = loop_branch(unbranched[0], params) if unbranched else None
+        branch = loop_branch(unbranched[0], car) if unbranched else None
     used = False
     if block is None:
         used = _two_branch(model)

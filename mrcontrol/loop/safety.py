@@ -8,8 +8,8 @@ within ``[0, i_max]``, with a flag ``failsafe_active``.
 
 from __future__ import annotations
 
-from ..blocks.checks import positive, real
-from .fault_blocks import check_name, fault_block, rebuilder
+from ..blocks.checks import block_name, positive, real
+from .fault_blocks import fault_block, rebuilder
 
 __all__ = ["DEFAULT_GRACE_TIME", "DEFAULT_SAFE_CURRENT", "failsafe"]
 
@@ -128,7 +128,7 @@ def failsafe(grace_time=DEFAULT_GRACE_TIME, safe_current=DEFAULT_SAFE_CURRENT, i
     grace_time = real(grace_time, "grace_time", low=0.0)
     safe_current = real(safe_current, "safe_current", low=0.0, high=i_max)
     tau = positive(time_constant, "time_constant")
-    name = check_name(name, "name")
+    name = block_name(name, "name")
 
     def command(xp, u):
         """(valid, saturated command with invalid values replaced by 0)."""
