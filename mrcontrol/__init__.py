@@ -64,7 +64,6 @@ from .metrics import (
     mtvv,
     peak,
     register_metric,
-    response_metrics,
     rms,
     tyre_load_ratio,
     vdv,
@@ -110,7 +109,7 @@ __all__ = [
     # simulation
     "simulate", "simulate_batch",
     # metrics
-    "rms", "peak", "response_metrics", "METRICS", "evaluate_metric", "evaluate_metrics",
+    "rms", "peak", "METRICS", "evaluate_metric", "evaluate_metrics",
     "register_metric", "weighted_rms", "vdv", "mtvv", "crest_factor", "tyre_load_ratio",
     # analysis
     "passive_modes", "transmissibility", "plot_transmissibility",

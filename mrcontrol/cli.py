@@ -154,6 +154,7 @@ def _compare(args):
     from .controllers.registry import CONTROLLERS, make_controller
     from .damper.choi import ChoiPolynomialDamper
     from .loop.closedloop import closed_loop
+    from .metrics.registry import get_metric
     from .paper.scenario import PAPER_DT, paper_bump, paper_damper, paper_step
     from .studies.comparison import compare
 
@@ -166,6 +167,15 @@ def _compare(args):
         raise ValueError(f"unknown controller(s) {', '.join(unknown)}; available "
                          f"controllers are {', '.join(CONTROLLERS)}")
     names = list(dict.fromkeys(names))
+    metrics = {}
+    if args.metrics is not None:
+        chosen = [n.strip() for n in args.metrics.split(",") if n.strip()]
+        for name in chosen or [args.metrics]:        # an empty list names the empty name
+            try:
+                get_metric(name)
+            except ValueError as error:
+                raise ValueError(f"--metrics: {str(error).removeprefix('name: ')}") from None
+        metrics = {"metrics": chosen}
     damper = paper_damper() if args.damper == "paper" else ChoiPolynomialDamper()
     road = {"step": paper_step, "bump": paper_bump}[args.road]()
     controllers = {name: make_controller(name) for name in names}
@@ -174,7 +184,7 @@ def _compare(args):
     _check_runs([closed_loop(c, damper=damper) for c in controllers.values()], road,
                 args.duration, PAPER_DT)
     _print_setup(damper, controllers, args.json)
-    result = compare(names, road, args.duration, dt=PAPER_DT, damper=damper)
+    result = compare(names, road, args.duration, dt=PAPER_DT, damper=damper, **metrics)
     print(result.to_json(indent=2) if args.json else result)
     return 0
 
@@ -214,6 +224,10 @@ def _parser():
                           "mrcontrol.compare() and closed_loop(); 'paper': "
                           "mrcontrol.paper.paper_damper(), which reproduces Table 3 (as "
                           "'mrcontrol paper' does); 'viscous': same as 'default'")
+    cmp.add_argument("--metrics", metavar="NAMES",
+                     help="comma-separated metric names of the registry (mrcontrol.METRICS), "
+                          "e.g. 'rms:a_p,a_w,tyre_load_ratio'; default: those of "
+                          "mrcontrol.compare()")
     cmp.add_argument("--json", action="store_true", help="print the table as JSON")
     cmp.set_defaults(func=_compare)
     tune = sub.add_parser("tune", help="tune a controller on the paper's car and step")

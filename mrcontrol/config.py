@@ -23,7 +23,8 @@ import math
 import numbers
 import os
 
-__all__ = ["defaults", "set_defaults", "reset_defaults", "jax_workers", "WORKERS_VARIABLE"]
+__all__ = ["defaults", "set_defaults", "reset_defaults", "jax_workers", "WORKERS_VARIABLE",
+           "SOLVER_NAMES"]
 
 #: Environment variable that sets the JAX engine's worker threads (a positive integer).
 WORKERS_VARIABLE = "MRCONTROL_JAX_WORKERS"
@@ -37,7 +38,14 @@ _INITIAL = {
     "engine.jax_workers": None,
     # most scenarios in one chunk of the JAX engine
     "engine.jax_chunk": 1024,
+    # fixed-step scheme of the numpy and JAX engines: a name of
+    # mrcontrol.engine.solvers.SOLVERS or a ButcherTableau
+    "engine.solver": "rk4",
 }
+
+#: Names of the schemes in :data:`mrcontrol.engine.solvers.SOLVERS` (this layer
+#: sits below the engine, so it keeps their names to check a default).
+SOLVER_NAMES = ("rk4", "bosh3", "heun")
 
 #: The current defaults, ``{"<module>.<name>": value}``; change them with :func:`set_defaults`.
 defaults = dict(_INITIAL)
@@ -56,11 +64,24 @@ def _positive_integer(value, name):
     return int(value)
 
 
+def _solver(value):
+    if isinstance(value, str):
+        if value not in SOLVER_NAMES:
+            raise ValueError(f"solver must be one of {', '.join(map(repr, SOLVER_NAMES))} "
+                             f"or a ButcherTableau, got {value!r}")
+        return value
+    if type(value).__name__ != "ButcherTableau" or not hasattr(value, "nodes"):
+        raise TypeError(f"solver must be a solver name ({', '.join(map(repr, SOLVER_NAMES))}) "
+                        f"or a mrcontrol.engine.solvers.ButcherTableau, got {value!r}")
+    return value
+
+
 _CHECKS = {
     "engine.step": lambda v: _positive_real(v, "step"),
     "engine.max_result_bytes": lambda v: _positive_integer(v, "max_result_bytes"),
     "engine.jax_workers": lambda v: None if v is None else _positive_integer(v, "jax_workers"),
     "engine.jax_chunk": lambda v: _positive_integer(v, "jax_chunk"),
+    "engine.solver": _solver,
 }
 
 

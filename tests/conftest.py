@@ -1,4 +1,4 @@
-"""Test configuration: a non-interactive backend, and one JAX compilation cache.
+"""Test configuration: a non-interactive backend, one JAX compilation cache, JAX skips.
 
 The suite compiles the same loops in several processes (pytest-xdist workers,
 the notebooks' kernels); JAX's persistent compilation cache, in a directory
@@ -6,8 +6,13 @@ of the system's temporary folder that those processes share (set through the
 environment, so the kernels inherit it), compiles each once. It holds
 compiled code only, keyed by the program and the JAX version, so it never
 changes a result.
+
+A test that needs JAX carries ``@pytest.mark.jax`` (or takes the ``jax``
+fixture): it is skipped where JAX is not installed, and every other test,
+the numpy engine's included, still runs.
 """
 
+import importlib.util
 import os
 import tempfile
 from pathlib import Path
@@ -23,6 +28,25 @@ matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt  # noqa: E402
 import pytest  # noqa: E402
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "jax: needs JAX; skipped where JAX is not installed")
+
+
+def _has_jax():
+    return importlib.util.find_spec("jax") is not None
+
+
+def pytest_runtest_setup(item):
+    if item.get_closest_marker("jax") is not None and not _has_jax():
+        pytest.skip("needs JAX (pip install 'mrcontrol[engine]')")
+
+
+@pytest.fixture
+def jax():
+    """The ``jax`` module; the test is skipped where JAX is not installed."""
+    return pytest.importorskip("jax")
 
 
 @pytest.fixture(autouse=True)

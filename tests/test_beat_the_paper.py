@@ -1,8 +1,9 @@
 """The tuned designs of ``mrcontrol tune`` against the paper's fuzzy controller.
 
 This is a correctness claim about the designs in ``TUNED_DESIGNS``, checked with
-the adaptive-step simulation of the interconnected closed loop (not with the
-batched simulator the tuner used).
+:func:`mrcontrol.simulate` of each interconnected closed loop on its own (the
+default engine: fixed-step RK4 at 1 ms on JAX, or numpy), not with the batches of
+scenarios the tuner ran.
 """
 
 import pytest
@@ -33,14 +34,14 @@ def test_tuned_skyhook_cuts_seat_acceleration_by_45_percent(passive, tuned_skyho
     assert rms(tuned_skyhook, "tyre_force") <= rms(passive, "tyre_force")
     # The paper's fuzzy controller reached -28.84 %.
     assert _change(tuned_skyhook, passive, "a_p") < PAPER_TABLE3["improvement_percent"][
-        "seat_acceleration"]
+        "rms:a_p"]
 
 
 def test_tuned_fuzzy_beats_the_papers_fuzzy_design(passive):
     tuned = simulate(tuned_closed_loop("fuzzy"), mrcontrol.paper_step(), 4.0)
     # The default design reproduces the paper's -28.84 % to within 3 points
     # (tests/test_paper.py); the tuned one is at least 10 points better.
-    printed = PAPER_TABLE3["improvement_percent"]["seat_acceleration"]
+    printed = PAPER_TABLE3["improvement_percent"]["rms:a_p"]
     assert _change(tuned, passive, "a_p") < printed - 10.0
     assert rms(tuned, "suspension_travel") <= rms(passive, "suspension_travel")
     assert rms(tuned, "tyre_force") <= rms(passive, "tyre_force")

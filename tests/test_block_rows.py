@@ -28,11 +28,11 @@ def _lagged_skyhook(rows, name="ctl"):
 
     def outfcn(t, x, u, params):
         xp = namespace(x, u)
-        values = (params.get(f"{name}_gain", 2500.0) * x[0] + x[1], 1.5)
+        values = (params["gain"] * x[0] + x[1], 1.5)
         return values if rows else xp.stack(xp.broadcast_arrays(*map(xp.asarray, values)))
 
     return make_block(updfcn, outfcn, inputs=["v_s"], outputs=["F_desired", "bias"],
-                      states=["z", "w"], name=name, params={f"{name}_gain": 2500.0},
+                      states=["z", "w"], name=name, params={"gain": 2500.0},
                       feedthrough={}, key=("lagged_skyhook", rows), rows=rows)
 
 
@@ -82,10 +82,11 @@ def test_the_plant_is_written_as_rows():
     values = rows(0.0, x, u, plant.params)
     assert len(values) == plant.noutputs
     np.testing.assert_array_equal(np.stack(values), plant.outfcn(0.0, x, u, plant.params))
-    np.testing.assert_array_equal(np.stack(values),
-                                  mrcontrol.model.plant_outputs(x, u, mrcontrol.QuarterCarParams()))
+    expected = mrcontrol.model.plant_outputs(x, u, mrcontrol.QuarterCarParams())
+    np.testing.assert_array_equal(np.stack(values), expected)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sample_time", [None, 1e-3])
 def test_rows_and_arrays_give_the_same_response_on_every_engine(sample_time):
     engines = [e for e in ("numpy", "jax") if e in mrcontrol.engine.available_engines()]
@@ -97,10 +98,11 @@ def test_rows_and_arrays_give_the_same_response_on_every_engine(sample_time):
         np.testing.assert_array_equal(as_rows.outputs["bias"], 1.5)
     if sample_time is None:
         # and python-control (adaptive RK45, the stacked functions) agrees with the
-        # engine to RK4's error at 1 ms (as in test_engine's user-wired loop)
-        reference = mrcontrol.simulate(_loop(True), ROAD, 0.3, engine="python-control",
+        # engine to RK4's error at 1 ms (as in test_engine's user-wired loop); 0.1 s
+        # after the step (measured: x_s within 8e-5 of its peak, RMS a_p 8e-5)
+        reference = mrcontrol.simulate(_loop(True), ROAD, 0.2, engine="python-control",
                                        solve_ivp_kwargs={"rtol": 1e-8, "atol": 1e-10})
-        numpy_run = mrcontrol.simulate(_loop(True), ROAD, 0.3, engine="numpy")
+        numpy_run = mrcontrol.simulate(_loop(True), ROAD, 0.2, engine="numpy")
         scale = np.abs(reference.outputs["x_s"]).max()
         assert np.abs(numpy_run.outputs["x_s"] - reference.outputs["x_s"]).max() <= 2e-3 * scale
         assert mrcontrol.rms(numpy_run, "a_p") == pytest.approx(

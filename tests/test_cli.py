@@ -18,7 +18,8 @@ def no_simulation(monkeypatch):
     def refuse(*args, **kwargs):
         pytest.fail("a simulation ran before the arguments were checked")
 
-    for module in (mrcontrol.engine.simulation, mrcontrol.paper.table, mrcontrol.studies.comparison):
+    for module in (mrcontrol.engine.simulation, mrcontrol.paper.table,
+                   mrcontrol.studies.comparison):
         monkeypatch.setattr(module, "simulate", refuse)
 
 
@@ -68,6 +69,24 @@ def test_compare_checks_the_duration_before_simulating(capsys, no_simulation, du
 def test_compare_rejects_empty_or_unknown_controllers(capsys, no_simulation, names, words):
     assert main(["compare", "--controllers", names]) == 2
     _one_line_error(capsys, *words)
+
+
+@pytest.mark.parametrize("metrics, words", [
+    ("travel_rms", ("--metrics: unknown metric 'travel_rms'", "rms:<signal>")),
+    ("rms:a_p,vdw", ("unknown metric 'vdw'", "did you mean 'vdv'")),
+    (",", ("--metrics: unknown metric", "registered metrics are")),
+])
+def test_compare_rejects_unknown_metrics(capsys, no_simulation, metrics, words):
+    assert main(["compare", "--controllers", "skyhook", "--metrics", metrics]) == 2
+    _one_line_error(capsys, "mrcontrol compare:", *words)
+
+
+def test_compare_tabulates_the_metrics_named(capsys):
+    assert main(["compare", "--controllers", "skyhook", "--duration", "0.3", "--json",
+                 "--metrics", "peak:F_MR, rms:a_p"]) == 0
+    values = json.loads(capsys.readouterr().out)["values"]
+    assert list(values["skyhook"]) == ["peak:F_MR", "rms:a_p"]
+    assert values["passive"]["peak:F_MR"] == 0.0          # the passive car has no MR force
 
 
 @pytest.mark.parametrize("argv", [["compare", "--duration", "abc"],

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import scipy.signal
 
+import mrcontrol
 from mrcontrol import (
     QuarterCarParams,
     bump,
@@ -250,15 +251,38 @@ def test_tyre_load_ratio_and_static_load():
     assert static_tyre_load() == pytest.approx(440 * 9.80665)
     assert tyre_load_ratio(resp) == pytest.approx(500 / math.sqrt(2) / default, rel=1e-3)
     light = QuarterCarParams(m_s=250.0)
-    assert tyre_load_ratio(resp, params=light) == pytest.approx(
+    assert tyre_load_ratio(resp, car=light) == pytest.approx(
         500 / math.sqrt(2) / light.static_load, rel=1e-3)
+    # the plant's declared masses by name, over the car's
+    assert tyre_load_ratio(resp, params={"plant_m_s": 250.0}) == tyre_load_ratio(resp, car=light)
+    assert static_tyre_load(light, params={"plant_m_s": 350.0}) == default
     assert tyre_load_ratio(resp, static_load=1000.0) == pytest.approx(0.3536, rel=1e-3)
     with pytest.raises(ValueError, match="not both"):
-        tyre_load_ratio(resp, params=light, static_load=1000.0)
+        tyre_load_ratio(resp, car=light, static_load=1000.0)
     with pytest.raises(ValueError, match="static_load must be > 0"):
         tyre_load_ratio(resp, static_load=0.0)
     with pytest.raises(TypeError, match="QuarterCarParams"):
         static_tyre_load({"m_s": 250.0})
+    with pytest.raises(ValueError, match=r"params\['plant_m_us'\] must be > 0"):
+        static_tyre_load(params={"plant_m_us": 0.0})
+
+
+@pytest.mark.slow
+def test_the_static_load_follows_the_masses_a_response_was_simulated_with():
+    # A batch over the body mass: each trace's tyre metrics use its own static load.
+    loop = mrcontrol.closed_loop("skyhook")
+    masses = [300.0, 400.0]
+    road = bump(t0=0.05)                # over by 0.25 s; the wheel lands again by 0.6 s
+    batch = mrcontrol.simulate_batch(loop, road, 0.6, params={"plant_m_s": masses},
+                                     engine="numpy")
+    for k, m_s in enumerate(masses):
+        one = mrcontrol.simulate(loop, road, 0.6, params={"plant_m_s": m_s}, engine="numpy")
+        load = QuarterCarParams(m_s=m_s).static_load
+        assert tyre_load_ratio(batch)[k] == pytest.approx(
+            tyre_load_ratio(one, static_load=load), rel=1e-12)
+        assert tyre_off_ground_time(batch)[k] == pytest.approx(
+            tyre_off_ground_time(one, static_load=load), rel=1e-12)
+    assert tyre_off_ground_time(batch)[0] > tyre_off_ground_time(batch)[1] > 0
 
 
 def test_damper_power_of_a_viscous_damper():

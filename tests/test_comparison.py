@@ -22,14 +22,14 @@ def test_compare_tabulates_every_controller_against_the_baseline(result):
     assert result.table.columns == ["passive", "skyhook", "constant_0A"]
     assert result.table.baseline == "passive"
     for name, resp in result.responses.items():
-        assert result.table.values[name]["seat_acceleration"] == rms(resp, "a_p")
+        assert result.table.values[name]["rms:a_p"] == rms(resp, "a_p")
     change = result.improvement("skyhook")
-    base = result.table.values["passive"]["seat_acceleration"]
-    assert change["seat_acceleration"] == pytest.approx(
-        100 * (result.table.values["skyhook"]["seat_acceleration"] - base) / base)
+    base = result.table.values["passive"]["rms:a_p"]
+    assert change["rms:a_p"] == pytest.approx(
+        100 * (result.table.values["skyhook"]["rms:a_p"] - base) / base)
     data = json.loads(result.to_json())
     assert set(data["improvement_percent"]) == {"skyhook", "constant_0A"}
-    assert "suspension travel RMS" in str(result)
+    assert "RMS of suspension_travel (m)" in str(result)
 
 
 def test_comparison_plots(result):
@@ -71,7 +71,7 @@ def test_tune_finds_a_better_skyhook_on_a_short_road():
                   maxiter=2, popsize=4, seed=1)
     assert 500.0 <= result.parameters["c_sky"] <= 8000.0
     assert result.block_params == {"controller_c_sky": result.parameters["c_sky"]}
-    assert result.ratios["seat_acceleration"] < 1.0
+    assert result.ratios["rms:a_p"] < 1.0
     with pytest.raises(ValueError, match="has no parameter 'gain'.*c_sky"):
         tune(skyhook(), {"gain": (0, 1)}, SHORT_STEP, 0.8)
     with pytest.raises(ValueError, match="low < high"):
@@ -94,7 +94,46 @@ def test_compare_reports_the_time_off_the_ground_by_default(result):
     assert set(result.off_ground) == set(result.table.columns)
     for name, resp in result.responses.items():
         assert result.off_ground[name] == mrcontrol.metrics.tyre_off_ground_time(resp)
-    assert "suspension_travel" in result.table.metrics      # the former rows stay
+    assert result.table.metrics[:-1] == [
+        "rms:a_p", "rms:a_s", "rms:x_p", "rms:seat_travel", "rms:suspension_travel",
+        "rms:tyre_force", "peak:a_p", "peak:suspension_travel"]
+
+
+def test_tune_weighs_and_constrains_registry_metrics():
+    result = tune(skyhook(500.0), {"c_sky": (500.0, 8000.0), "plant_c_s": (500.0, 2000.0)},
+                  SHORT_STEP, 0.5, weights={"rms:a_p": 1.0, "peak:suspension_travel": 0.5},
+                  constrained=["tyre_load_ratio"], maxiter=1, popsize=2, seed=1)
+    assert set(result.ratios) == {"rms:a_p", "peak:suspension_travel", "tyre_load_ratio"}
+    assert set(result.block_params) == {"controller_c_sky", "plant_c_s"}
+    # the ratios are the registry's metrics of the best design over the passive car's
+    best = mrcontrol.simulate(closed_loop(skyhook(500.0)), SHORT_STEP, 0.5,
+                              params=result.block_params)
+    passive = mrcontrol.simulate(closed_loop(None), SHORT_STEP, 0.5)
+    for name, ratio in result.ratios.items():
+        assert ratio == pytest.approx(mrcontrol.evaluate_metric(best, name)
+                                      / mrcontrol.evaluate_metric(passive, name), rel=1e-6)
+    with pytest.raises(ValueError, match="weights or constrained: unknown metric "
+                                         "'seat_acceleration'; registered metrics"):
+        tune(skyhook(), {"c_sky": (500.0, 8000.0)}, SHORT_STEP, 0.5,
+             weights={"seat_acceleration": 1.0})
+    with pytest.raises(ValueError, match="unknown metric 'travel_rms'"):
+        mrcontrol.studies.tuning_objective(passive, {}, constrained=["travel_rms"])
+
+
+@pytest.mark.slow
+@pytest.mark.jax
+def test_tune_by_gradient_takes_traceable_registry_names():
+    result = tune(skyhook(500.0), {"c_sky": (500.0, 8000.0)}, SHORT_STEP, 0.4,
+                  method="gradient", maxiter=2, weights={"rms:a_p": 1.0},
+                  constrained=["peak:suspension_travel"])
+    assert set(result.ratios) == {"rms:a_p", "peak:suspension_travel"}
+    assert result.objective == pytest.approx(
+        result.ratios["rms:a_p"]
+        + 100.0 * max(result.ratios["peak:suspension_travel"] - 1.0, 0.0) ** 2, rel=1e-12)
+    with pytest.raises(ValueError, match="method='gradient' needs metrics JAX can trace "
+                                         r"\(rms:<signal>, peak:<signal>\), got \['a_w'\]"):
+        tune(skyhook(), {"c_sky": (500.0, 8000.0)}, SHORT_STEP, 0.4, method="gradient",
+             weights={"a_w": 1.0}, constrained=[])
 
 
 def test_compare_takes_registry_names_and_never_hides_a_lift_off():
@@ -108,13 +147,15 @@ def test_compare_takes_registry_names_and_never_hides_a_lift_off():
             assert res.table.values[name][metric] == mrcontrol.evaluate_metric(resp, metric)
     assert res.off_ground["passive"] == pytest.approx(0.025, abs=2e-3)
     assert "Wk-weighted RMS" in str(res)
-    mixed = {"seat": ("a_p", "rms", "seat RMS"), "comfort": "a_w"}
-    with pytest.warns(UserWarning, match="tyre='unilateral'"):
-        res2 = compare(["passive", "skyhook"], bump, 2.6, metrics=mixed)
-    assert res2.table.values["skyhook"]["comfort"] == res.table.values["skyhook"]["a_w"]
-    assert res2.table.values["skyhook"]["seat"] == res.table.values["skyhook"]["rms:a_p"]
-    with pytest.raises(ValueError, match="unknown metric 'a_ww'.*registered metrics"):
+    with pytest.raises(ValueError, match="unknown metric 'a_ww'.*registered metrics.*"
+                                         "did you mean 'a_w'"):
         compare(["passive"], bump, 2.6, metrics=["a_ww"])
+    with pytest.raises(ValueError, match="unknown metric 'travel_rms'.*rms:<signal>"):
+        compare(["passive"], bump, 2.6, metrics="travel_rms")
+    with pytest.raises(ValueError, match="'rms:a_q' reads 'a_q'.*outputs are x_p"):
+        compare(["passive"], bump, 2.6, metrics=["rms:a_q"])
+    with pytest.raises(TypeError, match="metrics must be a registry metric name"):
+        compare(["passive"], bump, 2.6, metrics={"seat": ("a_p", "rms", "seat RMS")})
 
 
 def test_a_zero_baseline_gives_no_percentage():
@@ -131,7 +172,7 @@ def test_compare_on_roads_tabulates_classes_and_speeds():
     with pytest.warns(UserWarning, match="passive .* on class E at 30 m/s"):
         frame = mrcontrol.compare_on_roads(["passive"], ("A", "E"), (10, 30), 2.6)
     assert list(frame.columns) == ["controller", "road_class", "speed", "seed",
-                                   *mrcontrol.studies.ROAD_METRICS]
+                                   "a_w", "vdv", "tyre_load_ratio", "tyre_off_ground_time"]
     assert len(frame) == 4 and set(frame["road_class"]) == {"A", "E"}
     a = frame[frame.road_class == "A"].reset_index()
     e = frame[frame.road_class == "E"].reset_index()
@@ -153,7 +194,7 @@ def test_compare_on_roads_bad_input():
         mrcontrol.compare_on_roads(["passive"], ("A",), (0,), 2.6)
     with pytest.raises(ValueError, match="unknown metric"):
         mrcontrol.compare_on_roads(["passive"], ("A",), (10,), 2.6, metrics=["nope"])
-    with pytest.raises(ValueError, match="registry metric names"):
+    with pytest.raises(TypeError, match="registry metric name or a sequence"):
         mrcontrol.compare_on_roads(["passive"], metrics={"a": ("a_p", "rms")})
     with pytest.raises(ValueError, match="must not be empty"):
         mrcontrol.compare_on_roads(["passive"], (), (10,), 2.6)

@@ -133,17 +133,20 @@ def test_nan_input_raises_naming_signal(index):
         block.outfcn(0.0, x, u, {})
 
 
+@pytest.mark.slow
 def test_branch_filter_converges_on_prescribed_motion():
     # 5 Hz, +/-5 mm, 1 A: block force against the exact-branch force. The
     # error comes from the switch lag ~tau, so it must fall about linearly
     # with tau until the a_eps blend and the sampling floor (~0.03 N) take over.
     # Measured mean |error|: 0.26, 0.12, 0.061, 0.038 N for tau = 4, 2, 1, 0.5 ms.
+    # The branch state settles within a few tau, so one cycle before the
+    # measured one is enough (cycles=2).
     model = ChoiPolynomialDamper()
     w = 2 * np.pi * 5.0
     errors = []
     for tau in (4e-3, 2e-3, 1e-3, 5e-4):
         loop = hysteresis_loop(mr_damper(model, branch=AccelerationBranch(tau=tau)),
-                               0.005, 5.0, 1.0, points_per_cycle=1000)
+                               0.005, 5.0, 1.0, cycles=2, points_per_cycle=1000)
         accel = -0.005 * w * w * np.sin(w * loop.time)
         exact = model.force(loop.velocity, 1.0, np.where(accel > 0, 0.0, 1.0))
         errors.append(np.mean(np.abs(loop.force - exact)))
@@ -153,7 +156,7 @@ def test_branch_filter_converges_on_prescribed_motion():
 
 
 def test_plot_hysteresis_draws_both_views():
-    cplt = plot_hysteresis(ChoiPolynomialDamper(), 0.005, 5.0, (0.0, 2.0))
+    cplt = plot_hysteresis(ChoiPolynomialDamper(), 0.005, 5.0, (0.0, 2.0), cycles=2)
     assert isinstance(cplt, ct.ControlPlot) and cplt.axes.shape == (1, 2)
     ax_x, ax_v = cplt.axes[0]
     assert len(ax_x.lines) == len(ax_v.lines) == 2

@@ -41,14 +41,17 @@ def test_loop_grows_with_current_and_is_dissipative():
     # 6.5, 11.6, 16.5, 26.2 J at 0, 0.5, 1, 2 A; force range 0.78 to 2.8 kN.
     model = SpencerBoucWen()
     currents = (0.0, 0.5, 1.0, 2.0)
-    energies = [dissipated_energy(model, 0.005, 5.0, i) for i in currents]
+    loops = [hysteresis_loop(model, 0.005, 5.0, i) for i in currents]
+    # The dissipated energy is the area of the loop, int F v dt over the cycle.
+    energies = [np.trapezoid(loop.force * loop.velocity, loop.time) for loop in loops]
+    assert dissipated_energy(model, 0.005, 5.0, 1.0) == pytest.approx(energies[2],
+                                                                      rel=1e-12)
     assert energies[0] > 5.0
     assert np.all(np.diff(energies) > 3.0)
-    spans = [np.ptp(hysteresis_loop(model, 0.005, 5.0, i).force) for i in currents]
+    spans = [np.ptp(loop.force) for loop in loops]
     assert np.all(np.diff(spans) > 200.0)
     # Three cycles reach the steady loop: start and end force within 1 N.
-    loop = hysteresis_loop(model, 0.005, 5.0, 1.0)
-    assert abs(loop.force[0] - loop.force[-1]) < 1.0
+    assert abs(loops[2].force[0] - loops[2].force[-1]) < 1.0
 
 
 def test_coil_filter_is_first_order():

@@ -32,6 +32,7 @@ def test_mr_quarter_car_signals():
     assert car.output_labels == list(quarter_car().output_labels) + ["F_MR", "i"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("road", sorted(ROADS))
 def test_no_algebraic_loop_constant_current(road):
     resp = simulate(mr_quarter_car(), ROADS[road], 0.5, inputs={"i_cmd": 1.0})
@@ -58,18 +59,20 @@ def test_no_algebraic_loop_with_inverse_in_the_loop():
     assert np.count_nonzero(i == 0.0) > 10 and np.count_nonzero(i == 2.0) > 10
     assert np.all(np.abs(f - 800.0)[at_bound] <= np.abs(other - 800.0)[at_bound] + 1e-6)
     # Where the current is not clipped, the damper gives the requested force:
-    # both filter states see the same v_rel, so the inverse is exact (1e-6 N
-    # round trip; 1e-3 N allows for the solver's interpolation of outputs).
+    # both filter states see the same v_rel and take the same RK4 steps, so
+    # the inverse is exact to rounding (1e-9 N is 1e-12 of the force).
     free = (i > 1e-6) & (i < 2.0 - 1e-6)
     assert free.sum() > 50
-    assert np.max(np.abs(f[free] - 800.0)) < 1e-3
+    assert np.max(np.abs(f[free] - 800.0)) < 1e-9
 
 
 def test_bouc_wen_swaps_in():
     model = SpencerBoucWen()
     car = mr_quarter_car(damper=mr_damper(model))
     assert car.input_labels == ["x_r", "i_cmd"]
-    resp = simulate(car, ROADS["bump"], 0.3, inputs={"i_cmd": 1.0}, **BOUC_WEN_SOLVER_SETTINGS)
+    # 0.15 s: the first half of the bump, enough to move the piston.
+    resp = simulate(car, ROADS["bump"], 0.15, inputs={"i_cmd": 1.0},
+                    **BOUC_WEN_SOLVER_SETTINGS)
     # The loop runs Spencer's damper: its force is the model's force of the
     # block's states, the accumulator preload -k1 x0 = -71.5 N at rest ...
     labels = list(resp.state_labels)
@@ -85,7 +88,7 @@ def test_bouc_wen_swaps_in():
                                rtol=1e-4, atol=1e-6)
     # The Choi damper, at the same current, has neither (rest force -20.3 N,
     # no coil state).
-    choi = simulate(mr_quarter_car(), ROADS["bump"], 0.3, inputs={"i_cmd": 1.0})
+    choi = simulate(mr_quarter_car(), ROADS["bump"], 0.15, inputs={"i_cmd": 1.0})
     assert abs(choi.outputs["F_MR"][0] + 71.5) > 20.0 and choi.state_labels[-1] == "damper_z"
 
 

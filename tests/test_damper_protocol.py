@@ -116,7 +116,9 @@ def test_blocks_accept_any_model_that_implements_the_protocol():
 
 # -- a user's model in closed loops ---------------------------------------
 
-@pytest.mark.parametrize("engine", ["python-control", "numpy", "jax"])
+@pytest.mark.parametrize("engine", ["python-control", "numpy",
+                                    pytest.param("jax", marks=pytest.mark.jax)])
+@pytest.mark.slow
 def test_a_users_model_runs_in_the_closed_loop(engine):
     model = HeatedBingham()
     loop = closed_loop(skyhook(4000.0), damper=model)
@@ -146,8 +148,8 @@ def test_a_static_users_model_and_a_current_controller():
     free = (i > 1e-6) & (i < 2.0 - 1e-6)
     assert free.sum() > 100 and np.max(np.abs(f - fd)[free]) < 1e-6
     # A current controller needs no inverse.
-    on_off = simulate(closed_loop(mrcontrol.controllers.skyhook_on_off(), damper=HeatedBingham()), ROAD,
-                      0.4, engine="numpy")
+    on_off_loop = closed_loop(mrcontrol.controllers.skyhook_on_off(), damper=HeatedBingham())
+    on_off = simulate(on_off_loop, ROAD, 0.4, engine="numpy")
     assert "inverse" not in [s.name for s in closed_loop(mrcontrol.controllers.skyhook_on_off(),
                                                          damper=HeatedBingham()).syslist]
     assert np.ptp(on_off.outputs["i"]) == 2.0
@@ -162,7 +164,8 @@ def test_closed_loop_pairs_a_damper_only_with_its_own_inverse():
 
     with pytest.raises(ValueError, match="damper: .*offers no inverse"):
         closed_loop(skyhook(), damper=NoInverse())
-    closed_loop(mrcontrol.controllers.skyhook_on_off(), damper=NoInverse())     # a current law: fine
+    # a current law: fine
+    closed_loop(mrcontrol.controllers.skyhook_on_off(), damper=NoInverse())
     # A damper block without a model cannot be paired silently ...
     plain = control.nlsys(None, lambda t, x, u, p: [1000.0 * u[0]], inputs=["v_rel", "i"],
                           outputs=["F_MR"], name="damper")
@@ -225,9 +228,12 @@ def test_bouc_wen_inverse_round_trip_and_clipping():
         np.testing.assert_allclose(np.asarray(traced), single, rtol=1e-9, atol=1e-12)
 
 
+@pytest.mark.slow
 def test_bouc_wen_loop_tracks_the_force_better_with_its_own_inverse():
-    # 10 mm bump and its settling, skyhook (a force law). Tolerances looser
-    # than BOUC_WEN_SOLVER_SETTINGS keep it quick; the comparison is of 2x.
+    # 10 mm bump and its settling, skyhook (a force law), on the python-control
+    # engine (LSODA: the Bouc-Wen state is stiff), twice: slow, so run with
+    # pytest -m slow. Tolerances looser than BOUC_WEN_SOLVER_SETTINGS keep it
+    # quicker; the comparison is of 2x.
     model = SpencerBoucWen()
     settings = {**mrcontrol.damper.BOUC_WEN_SOLVER_SETTINGS,
                 "solve_ivp_kwargs": {"rtol": 1e-4, "atol": 1e-7}}

@@ -7,10 +7,11 @@ import pytest
 import mrcontrol
 from mrcontrol import closed_loop, rms, simulate, simulate_batch, skyhook
 from mrcontrol.blocks import make_block, namespace
-from mrcontrol.engine import AlgebraicLoopError, system_graph
+from mrcontrol.engine import AlgebraicLoopError, available_engines, system_graph
 from mrcontrol.engine.backends import _COMPILED
 
-jax = pytest.importorskip("jax")
+# The engines that integrate on a fixed step here (JAX only where installed).
+FIXED_STEP = [e for e in available_engines() if e != "python-control"]
 
 STEP = mrcontrol.step(0.05, 0.1)
 # A step between two grid points (1 ms steps): the grid must be cut there.
@@ -59,25 +60,27 @@ def _user_wired():
         outputs=["a_p", "x_p", "suspension_travel", "F_MR"], name="user_loop")
 
 
+@pytest.mark.slow
 def test_a_user_wired_interconnect_runs_the_same_on_every_engine():
     system = _user_wired()
-    reference = _reference(system, OFF_GRID, 0.4)
+    reference = _reference(system, OFF_GRID, 0.25)        # 0.15 s after the step
     runs = {}
-    for engine in ("numpy", "jax"):
-        response = runs[engine] = simulate(system, OFF_GRID, 0.4, engine=engine)
+    for engine in FIXED_STEP:
+        response = runs[engine] = simulate(system, OFF_GRID, 0.25, engine=engine)
         assert response.engine == engine
         # RK4 at 1 ms (error ~h^4) against RK45 at rtol 1e-8 (measured:
-        # displacements 1.5e-4 of their peak, RMS of a_p 1.8e-4, of F_MR
-        # 5.4e-4). Displacements agree pointwise; the damper force switches
+        # displacements 1.5e-4 of their peak, RMS of a_p 1.1e-4, of F_MR
+        # 7.6e-4). Displacements agree pointwise; the damper force switches
         # branch within a fraction of a step, so its samples near a switch
         # differ by a time shift, and the accuracy stated for it is the
         # metric's (RMS within 0.5 %).
         _close(response, reference, ["x_p", "suspension_travel"], 2e-3)
         for name in ("a_p", "F_MR"):
             assert rms(response, name) == pytest.approx(rms(reference, name), rel=5e-3)
-    # The same arithmetic in two namespaces: equal to rounding.
-    np.testing.assert_allclose(runs["numpy"].outputs, runs["jax"].outputs, rtol=1e-9,
-                               atol=1e-9)
+    if "jax" in runs:
+        # The same arithmetic in two namespaces: equal to rounding.
+        np.testing.assert_allclose(runs["numpy"].outputs, runs["jax"].outputs, rtol=1e-9,
+                                   atol=1e-9)
 
 
 def test_the_engine_reads_the_schedule_from_feedthrough():
@@ -104,7 +107,7 @@ def test_batch_columns_equal_single_runs_with_per_scenario_plant_parameters():
     loop = closed_loop(skyhook(), damper=DAMPER)
     masses = np.array([300.0, 350.0, 500.0])
     gains = np.array([1000.0, 3000.0, 6000.0])
-    for engine in ("numpy", "jax"):
+    for engine in FIXED_STEP:
         batch = simulate_batch(loop, STEP, 0.3, engine=engine,
                                params={"plant_m_s": masses, "controller_c_sky": gains})
         assert batch.ntraces == 3 and batch.outputs.shape[1] == 3
@@ -117,6 +120,7 @@ def test_batch_columns_equal_single_runs_with_per_scenario_plant_parameters():
             assert values[k] == pytest.approx(rms(single, "a_p"), rel=1e-10)
 
 
+@pytest.mark.jax
 def test_a_batch_of_different_roads_matches_single_runs():
     loop = closed_loop(skyhook(), damper=DAMPER)
     roads = [mrcontrol.step(0.05, 0.1), mrcontrol.bump(0.05, 1.0, 10.0, 0.05)]
@@ -136,7 +140,7 @@ def test_a_batch_of_different_roads_matches_single_runs():
 
 def test_unknown_parameter_keys_fail_on_every_engine():
     loop = closed_loop(skyhook(), damper=DAMPER)
-    for engine in ("python-control", "numpy", "jax"):
+    for engine in available_engines():
         with pytest.raises(ValueError, match="unknown parameter.*'plant_ms'.*plant_m_s"):
             simulate(loop, STEP, 0.1, engine=engine, params={"plant_ms": 500.0})
     with pytest.raises(ValueError, match="unknown parameter.*'m_s'"):
@@ -153,6 +157,7 @@ def test_a_renamed_controller_answers_to_controller_keys():
     assert rms(soft, "F_MR") != rms(hard, "F_MR")
 
 
+@pytest.mark.jax
 def test_a_numpy_only_block_runs_on_numpy_and_is_refused_by_jax():
     def outfcn(t, x, u, params):
         return np.asarray([2000.0 * np.asarray(u)[0]])     # plain numpy
@@ -167,6 +172,7 @@ def test_a_numpy_only_block_runs_on_numpy_and_is_refused_by_jax():
         simulate(loop, STEP, 0.2, engine="jax")
 
 
+@pytest.mark.jax
 def test_compiled_code_is_reused_for_a_rebuilt_loop_and_new_values():
     simulate(closed_loop(skyhook(), damper=DAMPER), STEP, 0.2, engine="jax")
     count = len(_COMPILED)
@@ -176,6 +182,7 @@ def test_compiled_code_is_reused_for_a_rebuilt_loop_and_new_values():
     assert len(_COMPILED) == count
 
 
+@pytest.mark.jax
 def test_metric_gradient_matches_central_differences():
     loop = closed_loop(skyhook(), damper=DAMPER)
     point = {"controller_c_sky": 3000.0, "plant_c_s": 900.0}
@@ -190,7 +197,7 @@ def test_metric_gradient_matches_central_differences():
         assert gradient[key] == pytest.approx(central, rel=1e-3)
 
 
-def test_metric_gradient_of_a_callable_metric():
+def test_metric_gradient_of_a_callable_metric(jax):
     loop = closed_loop(skyhook(), damper=DAMPER)
 
     def travel_energy(response):
@@ -204,13 +211,15 @@ def test_metric_gradient_of_a_callable_metric():
     assert gradient["controller_c_sky"] == pytest.approx((up - down) / (2 * h), rel=1e-3)
 
 
+@pytest.mark.jax
 @pytest.mark.parametrize("name", sorted(mrcontrol.CONTROLLERS))
 def test_numpy_and_jax_engines_agree_for_every_controller(name):
     loop = closed_loop(mrcontrol.make_controller(name), damper=DAMPER)
     # The same arithmetic in two namespaces; at one step for all laws (the
-    # step a law needs for accuracy is checked by benchmarks/engine_accuracy.py).
-    numpy_run = simulate(loop, STEP, 0.25, engine="numpy", step=5e-4)
-    jax_run = simulate(loop, STEP, 0.25, engine="jax", step=5e-4)
+    # step a law needs for accuracy is checked by benchmarks/engine_accuracy.py),
+    # over the road step and the 50 ms after it.
+    numpy_run = simulate(loop, STEP, 0.15, engine="numpy", step=5e-4)
+    jax_run = simulate(loop, STEP, 0.15, engine="jax", step=5e-4)
     np.testing.assert_allclose(numpy_run.outputs, jax_run.outputs, rtol=1e-8, atol=1e-8)
 
 

@@ -9,8 +9,6 @@ import mrcontrol
 from mrcontrol.engine import batch as batch_module
 from mrcontrol.engine import prepare as prep
 
-jax = pytest.importorskip("jax")
-
 LOOP = mrcontrol.closed_loop(mrcontrol.skyhook(4000.0), damper=mrcontrol.paper.paper_damper())
 ROAD = mrcontrol.step(0.05, 0.1)
 
@@ -36,6 +34,7 @@ def _batch(n, monkeypatch, count):
                                     params={"controller_c_sky": gains})
 
 
+@pytest.mark.jax
 def test_concurrent_chunks_equal_one_chunk(monkeypatch):
     calls = []
     run = prep.run_problem
@@ -56,6 +55,7 @@ def test_concurrent_chunks_equal_one_chunk(monkeypatch):
     assert split.outputs.shape == (2, 7, 201)
 
 
+@pytest.mark.jax
 def test_an_error_in_a_concurrent_chunk_reaches_the_caller(monkeypatch):
     monkeypatch.setitem(mrcontrol.config.defaults, "engine.jax_workers", 2)
     monkeypatch.setattr(prep, "_PARALLEL_MIN", 1)
@@ -83,8 +83,9 @@ def test_the_default_step_is_one_millisecond_or_what_a_block_declares():
 
     assert mrcontrol.config.defaults["engine.step"] == 1e-3
     assert _step(mrcontrol.paper_closed_loop()) == 1e-3
-    assert _step(mrcontrol.closed_loop(mrcontrol.controllers.skyhook_on_off())) == mrcontrol.controllers.ON_OFF_STEP
-    assert _step(mrcontrol.closed_loop(mrcontrol.add_controller())) == mrcontrol.controllers.ON_OFF_STEP
+    on_off_step = mrcontrol.controllers.ON_OFF_STEP
+    assert _step(mrcontrol.closed_loop(mrcontrol.controllers.skyhook_on_off())) == on_off_step
+    assert _step(mrcontrol.closed_loop(mrcontrol.add_controller())) == on_off_step
     assert _step(mrcontrol.closed_loop(mrcontrol.sh_add())) == mrcontrol.controllers.SH_ADD_STEP
     # first-order lags declare their time constant: the branch filter (in the
     # damper and in the inverse), a lagged driver, fast sensors, the PID's filter
@@ -105,6 +106,7 @@ def test_the_default_step_divides_the_output_period(dt, step):
     assert np.isfinite(response.outputs).all()
 
 
+@pytest.mark.slow
 def test_a_stiff_filter_is_stable_without_a_step_argument():
     # tau = 0.25 ms: RK4 at 1 ms is unstable there (-h / tau = -4, beyond RK4's
     # -2.79): the branch state grows 5x per step (measured 5e68 after 0.1 s),
@@ -179,6 +181,7 @@ def test_set_defaults_checks_and_reset_restores():
 
 # -- the rows layout, with each block's outputs stored once per evaluation ----------------
 
+@pytest.mark.jax
 @pytest.mark.parametrize("sample_time", [None, 1e-3])
 def test_the_rows_layout_computes_what_the_numpy_engine_does(sample_time):
     # from backends.ROWS_FROM scenarios on, JAX carries the state as rows and stores
@@ -196,6 +199,7 @@ def test_the_rows_layout_computes_what_the_numpy_engine_does(sample_time):
     np.testing.assert_allclose(runs[1].outputs, runs[0].outputs, rtol=1e-9, atol=1e-9)
 
 
+@pytest.mark.jax
 def test_stored_outputs_are_nan_only_at_a_time_that_is_not_finite():
     import jax.numpy as jnp
 

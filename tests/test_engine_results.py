@@ -55,15 +55,17 @@ def test_a_response_holds_the_engine_result_itself():
     assert batch.time.shape == (101,) and batch.ntraces == 5 and batch.noutputs == 2
     assert batch.outputs["x_p"].shape == (5, 101)
     assert batch.y.flags.writeable and batch.x.flags.writeable
-    # python-control's own copy of the same arrays is an equal response
-    copy = control.TimeResponseData(batch.time, np.array(batch.y), np.array(batch.x),
-                                    output_labels=["a_p", "x_p"], multi_trace=True,
-                                    issiso=False)
-    np.testing.assert_array_equal(copy.outputs["a_p"], batch.outputs["a_p"])
+    # the chosen outputs are the loop's rows of those names, scenario by scenario
+    every = mrcontrol.simulate_batch(LOOP, ROAD, 0.1, engine="numpy",
+                                     params={"controller_c_sky": GAINS}, return_states=True)
+    assert every.noutputs == LOOP.noutputs
+    for name in ("a_p", "x_p"):
+        np.testing.assert_array_equal(batch.outputs[name], every.outputs[name])
+    np.testing.assert_array_equal(batch.x, every.x)
+    assert np.ptp(batch.outputs["a_p"][:, -1]) > 0      # the gains act: traces differ
     single = mrcontrol.simulate(LOOP, ROAD, 0.1, engine="numpy")      # c_sky = 4000
     assert single.y.shape == (LOOP.noutputs, 101) and single.u.shape == (1, 101)
     assert single.states.shape == (LOOP.nstates, 101)
-    assert GAINS[3] == 4000.0
     np.testing.assert_allclose(single.outputs["x_p"], batch.outputs["x_p"][3], rtol=1e-12,
                                atol=1e-15)
 

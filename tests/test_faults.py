@@ -451,15 +451,17 @@ def test_current_faults_in_a_hand_wired_quarter_car():
         inplist=["plant.x_r", "failsafe.i_cmd"], inputs=["x_r", "i_cmd"],
         outlist=["plant.a_s", "driver_stuck.i", "failsafe.failsafe_active"],
         outputs=["a_s", "i", "failsafe_active"], check_unused=False)
-    t = np.linspace(0.0, 0.5, 501)
-    road = np.where(t >= 0.05, 0.05, 0.0)
-    resp = control.input_output_response(system, t, [road, np.full_like(t, 3.0)],
-                                         solve_ivp_kwargs={"max_step": 1e-3})
+    # the numpy engine (fixed-step RK4 at 1 ms), cutting its steps at the
+    # road step and at the stuck driver's start
+    resp = mrcontrol.simulate(system, mrcontrol.step(0.05, 0.05), 0.5, engine="numpy",
+                              inputs={"i_cmd": 3.0})
     assert np.all(np.isfinite(resp.outputs)) and np.all(np.isfinite(resp.states))
-    a_s, i, flag = resp.outputs
+    t = resp.time
+    a_s, i, flag = (resp.outputs[name] for name in ("a_s", "i", "failsafe_active"))
     np.testing.assert_array_equal(flag, 0.0)
-    # 3 A saturated to 2 A, lagged by the coil (10 ms), then stuck at 0 A.
-    np.testing.assert_allclose(i[t < 0.3], 2.0 * (1.0 - np.exp(-t[t < 0.3] / 0.01)), atol=1e-3)
+    # 3 A saturated to 2 A, lagged by the coil (10 ms; RK4's error at h / tau
+    # = 0.1 is ~1e-6 of the current), then stuck at 0 A.
+    np.testing.assert_allclose(i[t < 0.3], 2.0 * (1.0 - np.exp(-t[t < 0.3] / 0.01)), atol=1e-5)
     np.testing.assert_array_equal(i[t >= 0.3], 0.0)
     assert np.abs(a_s).max() > 1.0
 
@@ -537,9 +539,9 @@ def test_each_fault_in_a_closed_loop_stays_bounded(kind, controller):
         np.testing.assert_array_equal(signals["i"][time >= 0.1], 2.0)
 
 
+@pytest.mark.slow
 def test_all_faults_at_once_agree_on_every_engine():
     """Sensor faults chained on one signal and current faults chained: three engines agree."""
-    pytest.importorskip("jax")
     chain = [LOOP_FAULTS[k]("v_s") for k in ("noise", "bias", "drift", "dropout_hold",
                                               "delay")]
     chain += [LOOP_FAULTS[k]("v_s") for k in ("slow_coil", "stuck_max")]
@@ -548,7 +550,7 @@ def test_all_faults_at_once_agree_on_every_engine():
     # inside the 1 % compared here, in half the time
     reference = mrcontrol.simulate(loop, ROAD, 0.12, engine="python-control",
                                    solve_ivp_kwargs={"rtol": 1e-5, "atol": 1e-10})
-    for engine in ("numpy", "jax"):
+    for engine in [e for e in mrcontrol.engine.available_engines() if e != "python-control"]:
         _, signals = _run(loop, 0.12, engine)
         _assert_bounded(signals)
         for name in ("x_s", "suspension_travel"):

@@ -4,13 +4,12 @@ import pytest
 
 from mrcontrol.cli import main
 from mrcontrol.metrics import improvement_percent
-from mrcontrol.paper import PAPER_TABLE3, paper_table, paper_table_json
+from mrcontrol.paper import PAPER_METRICS, PAPER_TABLE3, paper_table, paper_table_json
 
 # Issue tolerances: 0.1 %, 0.1 %, 0.2 % and 3 % of the printed values. The
 # printed values have 5, 5, 3 and 2 significant digits, which is why the
 # last two tolerances are wider.
-TOLERANCES = {"seat_acceleration": 1e-3, "sprung_acceleration": 1e-3,
-              "seat_displacement": 2e-3, "seat_travel": 3e-2}
+TOLERANCES = {"rms:a_p": 1e-3, "rms:a_s": 1e-3, "rms:x_p": 2e-3, "rms:seat_travel": 3e-2}
 
 # The semi-active column depends on design choices the paper does not
 # print (membership functions, scaling, damper beyond its fitted range); the
@@ -50,8 +49,18 @@ def test_json_layout_is_stable(table):
     data = paper_table_json(table)
     assert list(data) == ["passive", "semi_active", "improvement_percent"]
     for column in data.values():
-        assert list(column) == list(TOLERANCES)
-    assert json.loads(json.dumps(data)) == data
+        assert list(column) == list(PAPER_METRICS)
+    # strict JSON (finite numbers only) holding the table's own values, and the
+    # percentages of the semi-active column against the passive one
+    restored = json.loads(json.dumps(data, allow_nan=False))
+    for key in PAPER_METRICS:
+        for column in ("passive", "semi_active"):
+            assert type(restored[column][key]) is float
+            assert restored[column][key] == table.values[column][key]
+        passive, semi = table.values["passive"][key], table.values["semi_active"][key]
+        assert restored["improvement_percent"][key] == pytest.approx(
+            100.0 * (semi - passive) / abs(passive), rel=1e-12)
+        assert restored["improvement_percent"][key] == table.improvement("semi_active")[key]
     text = str(table)
     assert "4.0205" in text and "seat acceleration" in text and "semi_active" in text
 
@@ -65,7 +74,9 @@ def test_passive_only_table_has_null_columns():
         paper_table(responses={"fuzzy": None})
 
 
+@pytest.mark.slow
 def test_cli_paper_json_and_plots(capsys, tmp_path, table):
+    # Table 3 reproduced again through the CLI, with its figures: slow.
     assert main(["paper", "--json", "--plots", str(tmp_path)]) == 0
     data = json.loads(capsys.readouterr().out)
     expected = paper_table_json(table)

@@ -19,9 +19,9 @@ def test_block_signals_and_prefixed_params():
 
 
 def test_linearize_equals_analytic_model_and_keeps_names():
-    params = QuarterCarParams(c_s=1800.0, m_s=300.0)
-    lin = control.linearize(quarter_car(params), np.zeros(6), np.zeros(2), copy_names=True)
-    ref = passive_statespace(params)
+    car = QuarterCarParams(c_s=1800.0, m_s=300.0)
+    lin = control.linearize(quarter_car(car), np.zeros(6), np.zeros(2), copy_names=True)
+    ref = passive_statespace(car)
     # linearize uses central differences with eps = 1e-6 on a linear model:
     # the only error is rounding, ~1e-16 * |entry| / eps ~ 1e-10 relative.
     for name in "ABCD":
@@ -93,17 +93,21 @@ def test_energy_of_free_passive_response_never_increases():
     x0 = [0.05, -0.02, 0.03, 0.0, 0.4, -1.0]
     resp = mrcontrol.simulate(quarter_car(p), lambda t: 0.0, 3.0, dt=1e-3, x0=x0)
     energy = _energy(resp, p)
-    # The solver (rtol 1e-6, atol 1e-9) may wiggle by ~1e-6 of the energy; a
-    # real gain of energy (a sign error in a damping term) would be O(1).
+    # Fixed-step RK4 at 1 ms: at h w <= 0.08 (the wheel hop, the fastest mode)
+    # its amplification differs from the exact one by ~(h w)^6 / 144 < 2e-9
+    # per step, far below the 1e-6 allowed here, while a real gain of energy
+    # (a sign error in a damping term) would be O(1).
     assert np.all(np.diff(energy) <= 1e-6 * energy[0])
     assert energy[-1] < 1e-3 * energy[0]
 
 
 def test_invalid_plant_arguments():
-    with pytest.raises(TypeError, match="params"):
-        quarter_car(params=[1, 2])
+    with pytest.raises(TypeError, match="car must be a QuarterCarParams"):
+        quarter_car(car=[1, 2])
+    with pytest.raises(ValueError, match="car: unknown QuarterCarParams field"):
+        quarter_car(car={"m_x": 1.0})
     with pytest.raises(ValueError, match="k_p"):
-        quarter_car(params={"k_p": -1.0})
+        quarter_car(car={"k_p": -1.0})
     with pytest.raises(TypeError, match="name"):
         quarter_car(name="")
 
@@ -116,3 +120,39 @@ def test_params_can_be_overridden_per_simulation():
     np.testing.assert_allclose(soft.outputs, ref.outputs, rtol=1e-12, atol=1e-12)
     with pytest.raises(ValueError, match="c_s"):
         mrcontrol.simulate(car, mrcontrol.step(0.1, 0.1), 1.0, params={"plant_c_s": -5.0})
+
+
+def _tyre_response():
+    t = np.linspace(0.0, 1.0, 11)
+    return control.TimeResponseData(t, np.sin(t)[None], output_labels=["tyre_force"],
+                                    issiso=False)
+
+
+#: Every public function taking plant parameters, called with the car as ``car``.
+CAR_FUNCTIONS = {
+    "passive_statespace": lambda car: passive_statespace(car=car),
+    "plant_dynamics": lambda car: plant_dynamics(np.zeros(6), np.zeros(2), car=car),
+    "plant_outputs": lambda car: plant_outputs(np.zeros(6), np.zeros(2), car=car),
+    "lqr_gains": lambda car: mrcontrol.controllers.lqr_gains(car=car),
+    "lqr_controller": lambda car: mrcontrol.controllers.lqr_controller(car=car),
+    "loop_branch": lambda car: mrcontrol.damper.loop_branch(car=car),
+    "passive_modes": lambda car: mrcontrol.analysis.passive_modes(car=car),
+    "undamped_natural_frequencies":
+        lambda car: mrcontrol.analysis.undamped_natural_frequencies(car=car),
+    "transmissibility": lambda car: mrcontrol.analysis.transmissibility(car=car, omega=[1.0]),
+    "static_tyre_load": lambda car: mrcontrol.metrics.static_tyre_load(car=car),
+    "tyre_load_ratio": lambda car: mrcontrol.metrics.tyre_load_ratio(_tyre_response(), car=car),
+    "tyre_off_ground_time":
+        lambda car: mrcontrol.metrics.tyre_off_ground_time(_tyre_response(), car=car),
+    "paper_table": lambda car: mrcontrol.paper.paper_table(
+        semi_active=None, car=car, responses={"passive": None}),
+}
+
+
+@pytest.mark.parametrize("name", sorted(CAR_FUNCTIONS))
+def test_plant_parameters_go_by_car(name):
+    call = CAR_FUNCTIONS[name]
+    if name != "paper_table":              # its given response is a placeholder
+        call(QuarterCarParams(m_s=300.0))
+    with pytest.raises(TypeError, match=r"^car\b"):
+        call("not a car")

@@ -140,7 +140,8 @@ def test_phase_adds_a_row_of_axes(measured):
 
 
 def test_legends_are_outside_the_axes(result, measured):
-    for cplt in (mrcontrol.studies.plot_comparison(result), mrcontrol.studies.plot_improvements(result),
+    for cplt in (mrcontrol.studies.plot_comparison(result),
+                 mrcontrol.studies.plot_improvements(result),
                  mrcontrol.plot_transmissibility(),
                  mrcontrol.analysis.plot_loop_transmissibility(measured)):
         fig = cplt.figure

@@ -10,6 +10,15 @@ require: a ``ValueError`` or ``TypeError`` whose message names the argument
 a silent NaN or infinity; never another exception and never a call longer
 than :data:`CALL_BUDGET` seconds. Callables whose valid calls are slow get
 hostile values in their first argument only.
+
+The argument checks of :mod:`mrcontrol.blocks.checks` exist to raise: their
+valid calls pass the name of the argument they check, and a hostile value
+must raise an error naming that name (:data:`ALIASES`). The checks of a
+container only (:data:`PASS_THROUGH`) return its items as given: their
+result must be of the promised type and may hold a NaN or infinity only
+where the hostile argument held one. A block's ``key`` (:class:`BlockInfo`)
+is an opaque description compared by ``==``: an infinity in it is valid (a
+dropout that never ends), a NaN is refused.
 """
 
 import dataclasses
@@ -27,7 +36,8 @@ from hypothesis import strategies as st
 import mrcontrol
 
 #: The public names: ``mrcontrol.__all__``, the namespaces' and the modules' checking helpers.
-NAMESPACES = (mrcontrol, mrcontrol.model, mrcontrol.roads, mrcontrol.fuzzy, mrcontrol.damper,
+NAMESPACES = (mrcontrol, mrcontrol.config, mrcontrol.blocks, mrcontrol.blocks.checks,
+              mrcontrol.model, mrcontrol.roads, mrcontrol.fuzzy, mrcontrol.damper,
               mrcontrol.controllers, mrcontrol.loop, mrcontrol.engine, mrcontrol.metrics,
               mrcontrol.analysis, mrcontrol.studies, mrcontrol.paper)
 PUBLIC = {name: getattr(module, name) for module in NAMESPACES for name in module.__all__}
@@ -53,8 +63,8 @@ CARS = st.builds(lambda factors: mrcontrol.QuarterCarParams(
 
 @settings(max_examples=60, **SETTINGS)
 @given(CARS)
-def test_random_cars_are_stable(params):
-    poles = np.linalg.eigvals(mrcontrol.passive_statespace(params).A)
+def test_random_cars_are_stable(car):
+    poles = np.linalg.eigvals(mrcontrol.passive_statespace(car).A)
     assert poles.size == 6 and np.all(poles.real < 0), poles
 
 
@@ -129,7 +139,7 @@ def test_engines_agree_with_python_control(mass, stiffness, c_sky, height, start
               "controller_c_sky": c_sky}
     reference = mrcontrol.simulate(loop, road, 0.06, engine="python-control", params=params,
                                    solve_ivp_kwargs={"rtol": 1e-7, "atol": 1e-10})
-    for engine in ("numpy", "jax"):
+    for engine in [e for e in mrcontrol.engine.available_engines() if e != "python-control"]:
         fast = mrcontrol.simulate(loop, road, 0.06, engine=engine, params=params)
         for name in _SIGNALS:
             ref, got = reference.outputs[name], fast.outputs[name]
@@ -176,8 +186,20 @@ SLOW = {"plot_transmissibility", "loop_blocks", "closed_loop", "mr_quarter_car",
         "plot_study_boxes", "plot_study_speed", "StudySpec"}
 
 #: Where a message may name the argument differently (or an OSError is right).
-ALIASES = {("check_signal_names", "names"): ("outputs",), ("parse_fis", "text"): ("line ",)}
+ALIASES = {("check_signal_names", "names"): ("outputs",), ("parse_fis", "text"): ("line ",),
+           # the checks name the argument their template's ``name`` gives, also where a
+           # valid but different range (``low``, ``accepted``...) refuses the value
+           **{(check, param): (label,) for check, label in [
+               ("real", "c_sky"), ("positive", "c_sky"), ("integer", "count"),
+               ("choice", "solver"), ("real_array", "current"), ("block_name", "block"),
+               ("at_most", "speed"), ("sequence", "sensors"), ("mapping", "params"),
+               ("file_path", "output")]
+              for param in ("value", "low", "high", "low_open", "high_open", "accepted",
+                            "limit")}}
 PATHS = {("read_fis", "path"), ("read_study", "output")}
+
+#: Checks of a container only, and the type of their result (items pass through unchanged).
+PASS_THROUGH = {"sequence": list, "mapping": dict, "stack_rows": np.ndarray}
 
 #: Gaps in modules owned elsewhere (see docs/reliability.rst): strict xfail,
 #: so the test fails as soon as the fix lands and the entry must go.
@@ -198,7 +220,14 @@ def _response(duration=3.0, dt=0.001):
 _TEMPLATE_KWARGS = {"transmissibility": {"omega": np.array([1.0, 2.0])},
                     "simulate": {"engine": "numpy"}, "simulate_batch": {"engine": "numpy"},
                     "metric_gradient": {"params": {"plant_m_s": 350.0}},
-                    "study": {"roads": [{"kind": "paper_step"}]}}
+                    "study": {"roads": [{"kind": "paper_step"}]},
+                    "make_block": {"inputs": ["u"], "outputs": ["y"], "name": "mine",
+                                   "params": {"c": 1.0}}}
+
+
+def _law(t, x, u, params):
+    """A block's output function: ``y = c u``."""
+    return params["c"] * u
 
 
 def _templates():
@@ -211,7 +240,8 @@ def _templates():
     var, out = (m.fuzzy.LinguisticVariable(n, (-1.0, 1.0), {"Z": tri}) for n in ("e", "u"))
     table = m.metrics.PerformanceTable({"a": {"m": 1.0}, "b": {"m": 2.0}}, baseline="a")
     plant, quick = m.quarter_car(), (m.quarter_car(), m.step(0.01, 0.001), 0.004)
-    keys = {k: 1.0 for k in [*m.studies.DEFAULT_WEIGHTS, "suspension_travel", "tyre_force"]}
+    keys = {k: 1.0 for k in [*m.studies.DEFAULT_WEIGHTS, "rms:suspension_travel",
+                             "rms:tyre_force"]}
     return {
         "Mode": (1.0, 1.0, 0.1, "seat", np.ones(3), np.ones(3) / 3, -1 + 1j),
         "simulate": quick, "simulate_batch": quick,
@@ -241,18 +271,30 @@ def _templates():
         "TracedResponse": (np.zeros(3), {"a": np.zeros(3)}),
         "iso8608_psd": (0.1,), "iso8608_road": ("C", 20.0, 10.0),
         "measured_road": ([0.0, 1.0, 2.0], [0.0, 0.01, 0.0], 10.0),
-        "response_metrics": (resp,), "paper_metrics": (resp,), "improvement_percent": (1.0, 2.0),
+        "paper_metrics": (resp,), "improvement_percent": (1.0, 2.0),
+        "rms_reduction": (np.ones(3),), "peak_reduction": (np.ones(3),),
         "PerformanceTable": ({"a": {"m": 1.0}},),
         "plant_dynamics": (np.zeros(6), np.zeros(2), m.QuarterCarParams()),
         "plant_outputs": (np.zeros(6), np.zeros(2), m.QuarterCarParams()),
         "Metric": ("m", m.rms, "l", "u"), "register_metric": ("fuzzed", m.rms),
         "get_metric": ("rms:a_p",), "evaluate_metric": (resp, "rms:a_p"),
+        "ButcherTableau": ("midpoint", 2, ((), (0.5,)), (0.0, 1.0), (0.0, 0.5)),
         "evaluate_metrics": (resp, ["rms:a_p"]), "tyre_load_ratio": (resp,),
         "tyre_off_ground_time": (resp,), "check_road": (m.step(),),
         "check_signal_names": (["a_p"], ["a_p", "x_p"], "outputs"),
         "TuningResult": ({"a": 1.0}, {"a": 1.0}, 1.0, {"a": 1.0},
                          scipy.optimize.OptimizeResult()),
         "tuning_objective": (resp, keys),
+        "ParameterKeys": ("mine", {"c": 1.0}), "make_block": (None, _law),
+        "renamed": (m.blocks.make_block(None, _law, inputs=["u"], outputs=["y"], name="mine",
+                                        params={"c": 1.0}), "other"),
+        "stack_rows": ([1.0, np.zeros(2)],),
+        "real": (1.0, "c_sky"), "positive": (1.0, "c_sky"), "integer": (1, "count"),
+        "choice": ("rk4", "solver", ("rk4", "heun")), "real_array": ([1.0], "current"),
+        "block_name": ("plant", "block"), "at_most": (1.0, 10.0, "speed"),
+        "sequence": ([1.0], "sensors"), "mapping": ({"a": 1.0}, "params"),
+        "file_path": ("out.csv", "output"),
+        "RoadKind": (m.step, False, False),
     }
 
 
@@ -322,8 +364,10 @@ def _nonfinite(obj, depth=0):
     if isinstance(obj, control.InputOutputSystem):
         return _nonfinite(dict(getattr(obj, "params", None) or {}), depth + 1)
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        return _nonfinite({f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)},
-                          depth + 1)
+        fields = {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)}
+        if isinstance(obj, mrcontrol.blocks.BlockInfo):
+            fields.pop("key")    # opaque, compared by ==: infinities valid, NaN refused
+        return _nonfinite(fields, depth + 1)
     return None
 
 
@@ -334,8 +378,12 @@ def _same(a, b):
         return False
 
 
-def _check_call(function, name, args, kwargs, replaced):
-    """Call once; the outcome must be a named ValueError/TypeError or a finite result."""
+def _check_call(function, name, args, kwargs, replaced, sent=None):
+    """Call once; the outcome must be a named ValueError/TypeError or a finite result.
+
+    ``sent``: the hostile values, of which a check in :data:`PASS_THROUGH` may
+    return non-finite items.
+    """
     before = dict(mrcontrol.METRICS)
     _signal.setitimer(_signal.ITIMER_REAL, CALL_BUDGET)
     try:
@@ -359,6 +407,11 @@ def _check_call(function, name, args, kwargs, replaced):
         mrcontrol.METRICS.clear()
         mrcontrol.METRICS.update(before)
     bad = _nonfinite(result)
+    if name in PASS_THROUGH:
+        assert isinstance(result, PASS_THROUGH[name]), f"{name} answered with {result!r}"
+        assert bad is None or _nonfinite(sent) is not None, \
+            f"{name} answered a hostile argument with {bad} it did not hold"
+        return
     assert bad is None, f"{name} answered a hostile argument with {bad}"
 
 
@@ -381,6 +434,7 @@ def test_hostile_arguments_raise_plain_errors(name, params, monkeypatch, tmp_pat
         if template is None:
             others = [data.draw(HOSTILE) for _ in required[1:]]
             args, kwargs = [value, *others], dict(_TEMPLATE_KWARGS.get(name, {}))
+            sent = [value, *others]
             replaced = required or [param]
             if not required:
                 args, kwargs = [], {**kwargs, param.name: value}
@@ -391,9 +445,9 @@ def test_hostile_arguments_raise_plain_errors(name, params, monkeypatch, tmp_pat
                 kwargs[param.name] = value
             else:
                 args[index] = value
-            replaced = [param]
+            replaced, sent = [param], value
         calls.append(name)
-        _check_call(function, name, args, kwargs, replaced)
+        _check_call(function, name, args, kwargs, replaced, sent)
 
     try:
         if name in KNOWN_GAPS:                   # fails once the gap is fixed

@@ -6,6 +6,7 @@ import control
 import numpy as np
 import pytest
 
+import mrcontrol
 from mrcontrol import (
     METRICS,
     evaluate_metric,
@@ -15,7 +16,7 @@ from mrcontrol import (
     rms,
     weighted_rms,
 )
-from mrcontrol.metrics import Metric, get_metric, signal
+from mrcontrol.metrics import Metric, get_metric, peak_reduction, rms_reduction, signal
 from mrcontrol.model import OUTPUT_NAMES
 
 SIGNALS = (*OUTPUT_NAMES, "F_MR")
@@ -89,8 +90,10 @@ def test_labels_units_and_defaults():
     assert get_metric("tyre_load_ratio").unit == ""
     assert evaluate_metric(BATCH, "a_w")[0] == pytest.approx(
         weighted_rms(_trace(BATCH, 0), "a_p", "Wk"))
-    assert evaluate_metric(BATCH, "travel_rms")[2] == pytest.approx(
+    assert evaluate_metric(BATCH, "rms:suspension_travel")[2] == pytest.approx(
         rms(_trace(BATCH, 2), "suspension_travel"))
+    assert get_metric("rms:suspension_travel").signals == ("suspension_travel",)
+    assert get_metric("power").signals == ("F_MR", "v_rel")
     metric = pickle.loads(pickle.dumps(get_metric("rms:a_p")))
     assert metric(BATCH)[0] == pytest.approx(rms(BATCH, "a_p")[0])
 
@@ -137,3 +140,70 @@ def test_register_a_metric_in_one_call(scratch_metric):
         register_metric("not_callable", 3.0)
     with pytest.raises(ValueError, match="default signal of a per-signal"):
         register_metric("sig", _seat_peak_to_rms, signal="a_p")
+    with pytest.raises(ValueError, match="signals is for a metric that is not per-signal"):
+        register_metric("sig", _seat_peak_to_rms, per_signal=True, signals=("a_p",))
+    with pytest.raises(ValueError, match="reduction over time of a per-signal metric"):
+        register_metric("sig", _seat_peak_to_rms, reduction=rms_reduction)
+
+
+def test_one_name_per_quantity():
+    for alias in ("travel_rms", "travel_peak", "force_peak", "suspension_travel",
+                  "seat_acceleration"):
+        with pytest.raises(ValueError, match=f"unknown metric '{alias}'; registered metrics "
+                                             "are .*rms:<signal>"):
+            get_metric(alias)
+    with pytest.raises(ValueError, match="did you mean 'vdv'"):
+        get_metric("vdw:a_p")
+
+
+def test_reductions_evaluate_the_registry_metrics():
+    # rms and peak of a response are their reductions applied to its samples.
+    values = signal(BATCH, "suspension_travel")[1]
+    np.testing.assert_array_equal(get_metric("rms:suspension_travel").traced(
+        {"suspension_travel": values}), rms(BATCH, "suspension_travel"))
+    np.testing.assert_array_equal(get_metric("peak:F_MR").traced({"F_MR": signal(
+        BATCH, "F_MR")[1]}), peak(BATCH, "F_MR"))
+    assert rms_reduction(np.array([3.0, -4.0])) == pytest.approx(np.sqrt(12.5), rel=1e-15)
+    assert peak_reduction(np.array([3.0, -4.0])) == 4.0
+    assert [n for n, m in METRICS.items() if m.reduction is not None] == ["rms", "peak"]
+    with pytest.raises(ValueError, match="cannot be traced; traceable metrics are "
+                                         "rms:<signal>, peak:<signal>"):
+        get_metric("a_w").traced({"a_p": values})
+    with pytest.raises(ValueError, match="reads 'a_p', which is not among the outputs x_p"):
+        get_metric("rms:a_p").traced({"x_p": values})
+
+
+def test_reductions_trace_with_jax(jax):
+    jnp = jax.numpy
+    with jax.enable_x64(True):
+        samples = np.array([[0.5, -2.0, 1.0, 0.25], [0.0, 0.0, 0.0, 0.0]])
+        traced = jax.jit(rms_reduction)(jnp.asarray(samples))
+        np.testing.assert_allclose(np.asarray(traced), rms_reduction(samples), rtol=1e-15)
+        # d rms / d x_k = x_k / (n rms): the gradient through the peak scaling is exact.
+        row = jnp.asarray(samples[0])
+        grad = jax.grad(rms_reduction)(row)
+        np.testing.assert_allclose(np.asarray(grad),
+                                   samples[0] / (4 * rms_reduction(samples[0])), rtol=1e-12)
+        grad = jax.grad(peak_reduction)(row)
+        np.testing.assert_array_equal(np.asarray(grad), [0.0, -1.0, 0.0, 0.0])
+
+
+def test_metric_gradient_takes_registry_names(jax):
+    from mrcontrol.analysis import metric_gradient
+
+    loop = mrcontrol.closed_loop("skyhook")
+    road = mrcontrol.step(0.05, 0.05)
+    value = metric_gradient(loop, road, 0.3, metric="peak:suspension_travel",
+                            params={"controller_c_sky": 3000.0}, return_value=True)[0]
+    assert value == pytest.approx(peak(mrcontrol.simulate(loop, road, 0.3, engine="jax"),
+                                       "suspension_travel"), rel=1e-12)
+    for metric, message in [("a_w", "cannot be traced by JAX; traceable metrics are "
+                                    "rms:<signal>, peak:<signal>"),
+                            ("rsm:a_p", "unknown metric 'rsm:a_p'.*did you mean 'rms'"),
+                            ("rms:a_q", "has no output 'a_q'; its outputs are x_p"),
+                            ("travel_rms", "unknown metric 'travel_rms'")]:
+        with pytest.raises(ValueError, match=message):
+            metric_gradient(loop, road, 0.3, metric=metric, params={"controller_c_sky": 1.0})
+    with pytest.raises(TypeError, match="traceable metric name"):
+        metric_gradient(loop, road, 0.3, metric=("rms", "a_p"),
+                        params={"controller_c_sky": 1.0})

@@ -111,7 +111,8 @@ def test_sampled_refuses_an_interconnect_and_a_non_block():
 def test_sampling_does_not_change_the_original_block():
     controller = skyhook(2500.0)
     held = sampled(controller, 1e-3)
-    assert mrcontrol.blocks.sample_time(held) == 1e-3 and mrcontrol.blocks.sample_time(controller) is None
+    assert mrcontrol.blocks.sample_time(held) == 1e-3
+    assert mrcontrol.blocks.sample_time(controller) is None
     assert held.name == controller.name and held.params == controller.params
 
 

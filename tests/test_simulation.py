@@ -38,8 +38,9 @@ def _reference_bump_response(road, duration):
 
 @pytest.mark.parametrize("t0", np.random.default_rng(7).uniform(0.05, 0.9, 4).round(7))
 def test_a_short_bump_anywhere_in_the_window_is_seen(t0):
-    # A 10 cm long bump at 20 m/s lasts 5 ms, far shorter than the steps an
-    # adaptive solver takes on the quiet road before it.
+    # A 10 cm long bump at 20 m/s lasts 5 ms, five steps of the default 1 ms
+    # grid, which the engine cuts at the bump's start and end (its breakpoints)
+    # wherever in the window it lies.
     road = bump(0.05, 0.1, 20.0, float(t0))
     resp = simulate(quarter_car(), road, 1.0)
     ref = _reference_bump_response(road, 1.0)
@@ -153,10 +154,15 @@ def test_non_finite_road_raises_with_time(bad):
 
 
 def test_scalar_only_road_functions_are_accepted():
-    resp = simulate(quarter_car(), lambda t: 0.1 if t >= 0.5 else 0.0, 1.0)
-    ref = simulate(quarter_car(), step(0.1, 0.5), 1.0)
-    # The plain callable has no breakpoints, so the jump falls inside one
-    # solver piece and the input interpolation turns it into a ramp over one
-    # 1 ms input sample: the response lags by about half a sample.
-    lag_bound = 0.6 * 1e-3 * np.abs(ref.outputs["v_p"]).max()
-    assert np.abs(resp.outputs["x_p"] - ref.outputs["x_p"]).max() <= lag_bound
+    # A plain callable declares no breakpoint. A jump on the 1 ms grid (0.5 s)
+    # is met as the step road's is (a step reads its end just before it): the
+    # same response. A jump inside a step (0.5003 s) is integrated across that
+    # step instead of cut there: the response lags by less than the step.
+    for t0 in (0.5, 0.5003):
+        resp = simulate(quarter_car(), lambda t, t0=t0: 0.1 if t >= t0 else 0.0, 1.0)
+        ref = simulate(quarter_car(), step(0.1, t0), 1.0)
+        error = np.abs(resp.outputs["x_p"] - ref.outputs["x_p"]).max()
+        if t0 == 0.5:
+            assert error <= 1e-12 * np.abs(ref.outputs["x_p"]).max()
+        else:
+            assert 0 < error <= 1e-3 * np.abs(ref.outputs["v_p"]).max()

@@ -13,7 +13,6 @@ import pandas as pd
 import pytest
 
 import mrcontrol
-import mrcontrol.studies.run as study_module
 from mrcontrol.studies import read_study, run_study, study
 from mrcontrol.studies.results import (
     plot_study_boxes,
@@ -150,15 +149,19 @@ def test_bad_toml_and_unknown_keys():
         StudySpec.from_toml('controllers = ["passive"]\nroads = ["paper_step"]\nspeed = 3\n')
 
 
+# A local cluster takes seconds to start and its worker processes import the
+# package anew: the two cluster tests run with the slow ones (pytest -m slow).
+@pytest.mark.slow
 def test_in_process_and_local_cluster_identical(spec, table, cluster_client):
     distributed_table = run_study(spec, client=cluster_client, chunk_size=4, progress=False)
     pd.testing.assert_frame_equal(distributed_table, table)
 
 
-def test_killed_worker_loses_nothing(spec, table, cluster_client, monkeypatch):
+@pytest.mark.slow
+def test_killed_worker_loses_nothing(spec, table, cluster_client):
     killed = []
 
-    def kill_a_busy_worker(chunk):
+    def kill_a_busy_worker(chunk, rows):
         if killed:
             return
         busy = [w for w, keys in cluster_client.processing().items() if keys]
@@ -166,8 +169,8 @@ def test_killed_worker_loses_nothing(spec, table, cluster_client, monkeypatch):
             cluster_client.run(_exit_process, workers=busy[:1], wait=False)
             killed.append(busy[0])
 
-    monkeypatch.setattr(study_module, "_CHUNK_HOOK", kill_a_busy_worker)
-    again = run_study(spec, client=cluster_client, chunk_size=4, progress=False)
+    again = run_study(spec, client=cluster_client, chunk_size=4, progress=False,
+                      on_chunk=kill_a_busy_worker)
     assert killed
     pd.testing.assert_frame_equal(again, table)
 
@@ -180,24 +183,29 @@ class Interrupt(Exception):
     pass
 
 
-def test_interrupted_study_resumes_from_its_output(spec, table, tmp_path, monkeypatch):
+def test_interrupted_study_resumes_from_its_output(spec, table, tmp_path):
     output = tmp_path / "results.parquet"
     seen = []
 
-    def fail_after_two(chunk):
+    def fail_after_two(chunk, rows):
         seen.append(chunk)
         if len(seen) == 2:
             raise Interrupt
 
-    monkeypatch.setattr(study_module, "_CHUNK_HOOK", fail_after_two)
+    def record(chunk, rows):
+        seen.append(chunk)
+        # each chunk's rows, as the study's table holds them
+        expected = table[table["scenario"].isin(rows["scenario"])].reset_index(drop=True)
+        pd.testing.assert_frame_equal(rows.reset_index(drop=True), expected,
+                                      check_categorical=False)
+
     with pytest.raises(Interrupt):
-        run_study(spec, chunk_size=4, output=output, progress=False)
+        run_study(spec, chunk_size=4, output=output, progress=False, on_chunk=fail_after_two)
     assert len(list(output.glob("part-*.parquet"))) == 2
     assert len(read_study(output)) == 6         # passive on ISO C (4) and on the bump (2)
     seen.clear()
-    monkeypatch.setattr(study_module, "_CHUNK_HOOK", seen.append)
-    resumed = run_study(spec, chunk_size=4, output=output, progress=False)
-    assert len(seen) == 3                      # only the chunks that were missing ran
+    resumed = run_study(spec, chunk_size=4, output=output, progress=False, on_chunk=record)
+    assert seen == [2, 3, 4]                   # only the chunks that were missing ran
     pd.testing.assert_frame_equal(resumed, table)
     pd.testing.assert_frame_equal(read_study(output), table)
     assert len(pd.read_parquet(output)) == len(table)
@@ -208,8 +216,11 @@ def test_interrupted_study_resumes_from_its_output(spec, table, tmp_path, monkey
     with pytest.raises(ValueError, match="another study"):
         run_study(spec, chunk_size=3, output=output, progress=False)
     seen.clear()
-    replaced = run_study(other, chunk_size=8, output=output, overwrite=True, progress=False)
-    assert len(replaced) == 18 and set(replaced["seed"]) == {5, 6} and len(seen) == 4
+    replaced = run_study(other, chunk_size=8, output=output, overwrite=True, progress=False,
+                         on_chunk=lambda chunk, rows: seen.append(chunk))
+    assert len(replaced) == 18 and set(replaced["seed"]) == {5, 6} and seen == [0, 1, 2, 3]
+    with pytest.raises(TypeError, match="on_chunk must be a callable"):
+        run_study(spec, on_chunk="print")
 
 
 def test_scheduler_that_does_not_answer_fails_fast():

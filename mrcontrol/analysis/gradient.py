@@ -1,9 +1,12 @@
 """Gradients of simulated metrics with respect to block parameters, by autodiff.
 
-:func:`metric_gradient` differentiates a metric of one simulation -- the RMS
-or peak of a signal, or any function of the response written with array
-operations -- with respect to named python-control parameters, through the
-whole JAX-compiled RK4 simulation (reverse mode through the ``lax.scan``).
+:func:`metric_gradient` differentiates a metric of one simulation -- a
+traceable metric of the registry by name (``"rms:a_p"``, ``"peak:F_MR"``:
+the same reduction that evaluates it on a response,
+:attr:`mrcontrol.metrics.Metric.reduction`), or any function of the response
+written with array operations -- with respect to named python-control
+parameters, through the whole JAX-compiled fixed-step simulation (reverse mode
+through the ``lax.scan``).
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ import numpy as np
 from ..blocks.checks import real_array
 from ..engine.backends import jax_arguments, jax_function
 from ..engine.prepare import prepare, problems
+from ..metrics.registry import get_metric, traceable_metrics
 
 __all__ = ["metric_gradient", "TracedResponse"]
 
@@ -52,34 +56,37 @@ class TracedResponse:
                 real_array(value, f"outputs[{name!r}]")
 
 
-_STATISTICS = ("rms", "peak")
 _CACHE = {}
 
 
 def _metric_function(metric, labels):
-    import jax.numpy as jnp
-
+    """Output rows, the traced function and a cache key of ``metric`` (private)."""
     if callable(metric):
         return tuple(range(len(labels))), metric, ("callable", metric)
-    if not (isinstance(metric, tuple) and len(metric) == 2 and metric[0] in _STATISTICS
-            and metric[1] in labels):
-        raise ValueError(f"metric must be a callable of the response or (statistic, signal) "
-                         f"with statistic in {_STATISTICS} and signal one of "
-                         f"{', '.join(labels)}; got {metric!r}")
-    statistic, signal = metric
-    row = labels.index(signal)
+    if not isinstance(metric, str):
+        raise TypeError("metric must be a traceable metric name of the registry "
+                        f"({', '.join(traceable_metrics())}) or a callable of the "
+                        f"response, got {metric!r}")
+    try:
+        entry = get_metric(metric)
+    except ValueError as error:
+        raise ValueError(f"metric: {str(error).removeprefix('name: ')}") from None
+    if not entry.traceable:
+        raise ValueError(f"metric {metric!r} cannot be traced by JAX; traceable metrics are "
+                         f"{', '.join(traceable_metrics())}, or pass a callable")
+    if entry.signal not in labels:
+        raise ValueError(f"metric {metric!r}: the system has no output {entry.signal!r}; its "
+                         f"outputs are {', '.join(labels)}")
 
     def function(response):
-        y = response.outputs[signal]
-        if statistic == "rms":
-            return jnp.sqrt(jnp.mean(y ** 2))
-        return jnp.max(jnp.abs(y))
+        return entry.traced(response.outputs)
 
-    return (row,), function, metric
+    return (labels.index(entry.signal),), function, entry.name
 
 
-def metric_gradient(system, road, duration, *, metric=("rms", "a_p"), params, dt=1e-3,
-                    step=None, inputs=None, x0=None, road_input="x_r", return_value=False):
+def metric_gradient(system, road, duration, *, metric="rms:a_p", params, dt=1e-3,
+                    step=None, inputs=None, x0=None, road_input="x_r", return_value=False,
+                    solver=None):
     """Derivatives of a simulated metric with respect to block parameters.
 
     Parameters
@@ -90,10 +97,12 @@ def metric_gradient(system, road, duration, *, metric=("rms", "a_p"), params, dt
         The road.
     duration : float
         Simulated time (s).
-    metric : (str, str) or callable, optional
-        ``("rms", signal)`` (default ``("rms", "a_p")``) or ``("peak",
-        signal)``, or a callable ``metric(response) -> scalar`` of a
-        :class:`TracedResponse`, written with array operations.
+    metric : str or callable, optional
+        A traceable metric of the registry by name (default ``"rms:a_p"``;
+        ``"rms:<signal>"`` or ``"peak:<signal>"``, see
+        :func:`mrcontrol.metrics.traceable_metrics`), or a callable
+        ``metric(response) -> scalar`` of a :class:`TracedResponse`, written
+        with array operations.
     params : dict
         The parameters to differentiate with respect to, keyed
         ``<block>_<name>`` (e.g. ``{"controller_vs_scale": 0.5}``), at the
@@ -105,6 +114,9 @@ def metric_gradient(system, road, duration, *, metric=("rms", "a_p"), params, dt
         As for :func:`mrcontrol.simulate`.
     return_value : bool, optional
         Also return the metric's value.
+    solver : str or ButcherTableau, optional
+        Fixed-step scheme, as for :func:`mrcontrol.simulate`; by default
+        ``mrcontrol.config.defaults["engine.solver"]`` (``"rk4"``).
 
     Returns
     -------
@@ -116,7 +128,8 @@ def metric_gradient(system, road, duration, *, metric=("rms", "a_p"), params, dt
     ------
     ValueError
         If JAX is not installed, a block cannot run on JAX, a key is unknown,
-        a value is out of range or not a scalar, or the metric is malformed.
+        a value is out of range or not a scalar, or the metric is unknown or
+        not traceable (the message lists the traceable ones).
     """
     import jax
 
@@ -124,7 +137,7 @@ def metric_gradient(system, road, duration, *, metric=("rms", "a_p"), params, dt
         raise ValueError("params must name at least one parameter to differentiate, e.g. "
                          "{'controller_c_sky': 3000.0}")
     spec = prepare(system, road, duration, params=params, inputs=inputs, x0=x0,
-                   road_input=road_input, dt=dt, step=step, engine="jax")
+                   road_input=road_input, dt=dt, step=step, engine="jax", solver=solver)
     if spec["n"] != 1 or any(np.ndim(spec["params"][k]) for k in params):
         raise ValueError("metric_gradient differentiates one scenario: give scalar parameter "
                          "values and one road")
@@ -133,11 +146,11 @@ def metric_gradient(system, road, duration, *, metric=("rms", "a_p"), params, dt
     spec["rows"] = rows
     names = tuple(params)
     (_, _, problem), = problems(spec)
-    key = (spec["graph"].key, rows, metric_key, names)
+    key = (spec["graph"].key, rows, metric_key, names, spec["solver"])
     with jax.enable_x64(True):
         compiled = _CACHE.get(key)
         if compiled is None:
-            run = jax_function(spec["graph"], rows, False, "stacked")
+            run = jax_function(spec["graph"], rows, False, "stacked", solver=spec["solver"])
 
             def objective(theta, x0, base, *arrays):
                 merged = dict(base)

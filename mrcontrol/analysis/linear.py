@@ -85,12 +85,12 @@ class Mode:
                 f"zeta={float(self.damping_ratio):.3f}, {self.dominant_mass})")
 
 
-def passive_modes(params=None):
+def passive_modes(car=None):
     """Vibration modes of the passive car (``F_MR = 0``), lowest first.
 
     Parameters
     ----------
-    params : QuarterCarParams or dict, optional
+    car : QuarterCarParams or dict, optional
         Plant parameters; the paper's values by default.
 
     Returns
@@ -105,7 +105,7 @@ def passive_modes(params=None):
     >>> [round(m.natural_frequency, 3) for m in mrcontrol.passive_modes()]
     [1.672, 4.861, 12.325]
     """
-    p = QuarterCarParams.coerce(params)
+    p = QuarterCarParams.coerce(car, "car")
     masses = np.array([p.m_p, p.m_s, p.m_us])
     sys = passive_statespace(p)
     eigenvalues, vectors = np.linalg.eig(sys.A)
@@ -131,12 +131,12 @@ def passive_modes(params=None):
     return sorted(modes, key=lambda m: m.natural_frequency)
 
 
-def undamped_natural_frequencies(params=None):
+def undamped_natural_frequencies(car=None):
     """Natural frequencies (Hz) of the car with all damping removed.
 
     Parameters
     ----------
-    params : QuarterCarParams or dict, optional
+    car : QuarterCarParams or dict, optional
         Plant parameters; the paper's values by default.
 
     Returns
@@ -144,18 +144,18 @@ def undamped_natural_frequencies(params=None):
     numpy.ndarray, shape (3,)
         Frequencies in ascending order.
     """
-    p = QuarterCarParams.coerce(params)
+    p = QuarterCarParams.coerce(car, "car")
     # The stiffness block of A is -M^-1 K, whatever the damping.
     stiffness_over_mass = -passive_statespace(p).A[3:, :3]
     return np.sort(np.sqrt(np.linalg.eigvals(stiffness_over_mass).real)) / (2 * np.pi)
 
 
-def transmissibility(params=None, outputs=DEFAULT_TRANSMISSIBILITY_OUTPUTS, omega=None):
+def transmissibility(car=None, outputs=DEFAULT_TRANSMISSIBILITY_OUTPUTS, omega=None):
     """Frequency response of the passive car from the road ``x_r``.
 
     Parameters
     ----------
-    params : QuarterCarParams or dict, optional
+    car : QuarterCarParams or dict, optional
         Plant parameters; the paper's values by default.
     outputs : sequence of str, optional
         Plant outputs (see :data:`mrcontrol.model.OUTPUT_NAMES`); by default seat,
@@ -188,7 +188,7 @@ def transmissibility(params=None, outputs=DEFAULT_TRANSMISSIBILITY_OUTPUTS, omeg
     if omega.ndim != 1 or not 0 < omega.size <= 1_000_000:
         raise ValueError("omega must be a 1-D array of 1 to 1e6 finite frequencies > 0 "
                          f"(rad/s), got shape {omega.shape}")
-    sys = passive_statespace(params)
+    sys = passive_statespace(car)
     sub = sys[outputs, ["x_r"]]
     response = control.frequency_response(sub, omega)
     return control.FrequencyResponseData(

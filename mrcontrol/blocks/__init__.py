@@ -15,7 +15,7 @@ function of the toolbox uses (errors that name the argument and the
 accepted range).
 """
 
-from . import checks, declaration, sampling
+from . import checks, declaration, sampling  # noqa: F401  (checks: a namespace)
 from .declaration import *  # noqa: F403
 from .sampling import *  # noqa: F403
 

@@ -1,4 +1,4 @@
-"""How mrcontrol blocks declare what the simulation engines need (private).
+"""How a block declares what the simulation engines need: :func:`make_block`.
 
 Every mrcontrol block is a plain :class:`control.NonlinearIOSystem`; this
 module attaches a small declaration to it, :class:`BlockInfo`, stored as the
@@ -58,8 +58,11 @@ attribute ``block.mrcontrol``:
 
 Functions of a block are ``f(t, x, u, params)`` with ``x`` of shape
 ``(n_states,)`` or ``(n_states, N)`` and ``u`` of shape ``(n_inputs,)`` or
-``(n_inputs, N)``; ``params`` is the merged parameter dict of the system
-(every block's keys, prefixed by block name).
+``(n_inputs, N)``. A block's parameter keys are ``<block>_<name>``
+(:class:`ParameterKeys`); a block made with ``params`` as a dict gets its own
+parameters by short name in ``params``, one made with a :class:`ParameterKeys`
+(the toolbox's) gets the merged parameter dict of the system (every block's
+keys) and reads its own with :meth:`ParameterKeys.values`.
 """
 
 from __future__ import annotations
@@ -70,7 +73,7 @@ import control
 import numpy as np
 from array_api_compat import array_namespace
 
-from .checks import block_name
+from .checks import _flag, _range, block_name, mapping, positive, real_array, sequence
 
 __all__ = ["BlockInfo", "ParameterKeys", "make_block", "block_info", "namespace", "renamed",
            "is_numpy", "sample_time", "stack_rows", "SAMPLE_TIME_ATTRIBUTE"]
@@ -96,7 +99,13 @@ def sample_time(block):
 
 @dataclass(frozen=True)
 class BlockInfo:
-    """What an mrcontrol block declares to the engines (see the module notes)."""
+    """What an mrcontrol block declares to the engines (see the module notes).
+
+    Raises
+    ------
+    TypeError, ValueError
+        If a field is of a wrong type or value (the message names the field).
+    """
 
     feedthrough: dict | None = None
     array_api: bool = True
@@ -109,15 +118,91 @@ class BlockInfo:
     output_rows: object = None
     derivative_outputs: tuple | None = None
 
+    def __post_init__(self):
+        if self.feedthrough is not None:
+            for output, inputs in mapping(self.feedthrough, "feedthrough").items():
+                block_name(output, "feedthrough output")
+                for item in sequence(inputs, f"feedthrough[{output!r}]"):
+                    block_name(item, f"feedthrough[{output!r}] input")
+        _flag(self.array_api, "array_api")
+        for short, ranges in mapping(self.param_ranges, "param_ranges").items():
+            _check_ranges(short, ranges)
+        for label in ("rebuild", "update_rows", "output_rows"):
+            value = getattr(self, label)
+            if value is not None and not callable(value):
+                raise TypeError(f"{label} must be a callable or None, got {value!r}")
+        _check_key(self.key)
+        if self.site is not None and self.site not in SITES:
+            raise ValueError(f"site must be None or one of {', '.join(map(repr, SITES))}, "
+                             f"got {self.site!r}")
+        if self.max_step is not None:
+            positive(self.max_step, "max_step")
+        if self.derivative_outputs is not None:
+            for item in sequence(self.derivative_outputs, "derivative_outputs"):
+                block_name(item, "derivative_outputs item")
+
+
+#: Where a fault or supervision block slots into the closed loop (:attr:`BlockInfo.site`).
+SITES = ("sensor", "command", "current")
+
+_RANGE_KEYS = ("low", "high", "low_open", "high_open")
+
+def _check_ranges(short, ranges):
+    """One entry of ``param_ranges``: keyword arguments of ``real_array``."""
+    where = f"param_ranges[{short!r}]"
+    ranges = mapping(ranges, where)
+    unknown = [k for k in ranges if k not in _RANGE_KEYS]
+    if unknown:
+        raise ValueError(f"{where} must take keys among {', '.join(_RANGE_KEYS)}, got "
+                         f"{unknown}")
+    try:
+        _range(*(ranges.get(k, False if k.endswith("open") else None) for k in _RANGE_KEYS))
+    except (TypeError, ValueError) as error:
+        raise type(error)(f"{where}: {error}") from None
+
+
+def _check_key(key, depth=0):
+    """A block key: hashable, without NaN (a key with a NaN never equals its rebuild's).
+
+    Infinities stay: a constant may be one (a dropout that never ends).
+    """
+    if depth == 0:
+        try:
+            hash(key)
+        except TypeError:
+            raise TypeError(f"key must be hashable, got {key!r}") from None
+    if isinstance(key, (tuple, frozenset)) and depth < 8:
+        for item in key:
+            _check_key(item, depth + 1)
+    elif isinstance(key, (float, complex, np.inexact)) and np.isnan(key):
+        raise ValueError(f"key must hold no NaN (it would never equal itself), got {key!r}")
+
+
+def _check_defaults(defaults, name):
+    """Parameter defaults by short name: identifiers to finite real numbers or arrays."""
+    for short, value in mapping(defaults, name).items():
+        block_name(short, f"{name} key")
+        real_array(value, f"{name}[{short!r}]")
+
 
 class ParameterKeys:
     """A block's python-control parameter keys ``{name}_{short}``, with defaults.
 
     ``interconnect`` merges every block's parameters into one dict, so each
-    block prefixes its own with its name; this is the one place that does.
+    block prefixes its own with its name; this is the one place that does
+    (:func:`make_block` uses it for a block's ``params``).
+
+    Parameters
+    ----------
+    name : str
+        Block name.
+    defaults : dict
+        Default value of each parameter by short name.
     """
 
     def __init__(self, name, defaults):
+        block_name(name)
+        _check_defaults(defaults, "defaults")
         self.keys = {short: f"{name}_{short}" for short in defaults}
         #: Default values by python-control key (the block's ``params``).
         self.defaults = {self.keys[short]: value for short, value in defaults.items()}
@@ -132,13 +217,40 @@ class ParameterKeys:
 
 
 def stack_rows(rows):
-    """One array of shape ``(len(rows),) + batch shape`` from rows that broadcast."""
-    xp = namespace(*rows)
+    """One array of shape ``(len(rows),) + batch shape`` from rows that broadcast.
+
+    Parameters
+    ----------
+    rows : sequence
+        One row per state or output: numbers or arrays of the batch shape
+        (numpy or JAX).
+
+    Returns
+    -------
+    array
+        Of the rows' namespace.
+    """
+    if not isinstance(rows, (list, tuple)):
+        rows = sequence(rows, "rows")
+    if not rows:
+        raise ValueError("rows must hold at least one row, got none")
+    try:
+        xp = namespace(*rows)
+    except TypeError:
+        raise TypeError(f"rows must be numbers or arrays, got {rows!r}") from None
     if xp is np:
         shape = getattr(rows[0], "shape", None)
         if shape is not None and all(getattr(r, "shape", None) == shape for r in rows):
-            return np.array(rows)   # numpy's constructor: a fraction of np.stack's overhead
-        return np.array(np.broadcast_arrays(*rows))
+            out = np.array(rows)    # numpy's constructor: a fraction of np.stack's overhead
+        else:
+            try:
+                out = np.array(np.broadcast_arrays(*rows))
+            except ValueError:
+                raise ValueError("rows must broadcast to one batch shape, got shapes "
+                                 f"{[np.shape(r) for r in rows]}") from None
+        if out.dtype.kind not in "biufc":
+            raise TypeError(f"rows must be numbers or arrays of them, got {rows!r}")
+        return out
     return xp.stack(xp.broadcast_arrays(*(xp.asarray(r) for r in rows)))
 
 
@@ -152,21 +264,145 @@ def _stacked(function):
     return stacked
 
 
+def _own_parameters(function, keys):
+    """``function`` called with the block's own parameters by short name."""
+    if function is None:
+        return None
+
+    def with_own_parameters(t, x, u, params):
+        return function(t, x, u, keys.values(params))
+
+    return with_own_parameters
+
+
 def make_block(updfcn, outfcn, *, inputs, outputs, states=(), name, params=None,
                feedthrough=None, param_ranges=None, rebuild=None, array_api=True, key=None,
                site=None, max_step=None, rows=False, derivative_outputs=None):
-    """A :func:`control.nlsys` block with its :class:`BlockInfo` attached.
+    """A :func:`control.nlsys` block that every engine runs, with its :class:`BlockInfo`.
 
-    ``feedthrough`` maps output names to the inputs they depend on directly;
-    ``None`` means every output depends on every input. Outputs not named in
-    a given mapping depend on no input. ``name`` is checked first
-    (:func:`mrcontrol.blocks.checks.block_name`): a string without dots. With
-    ``rows=True``, ``updfcn`` and ``outfcn`` return sequences of rows
-    (:attr:`BlockInfo.output_rows`); the block's python-control functions
-    stack them (:func:`stack_rows`). ``derivative_outputs`` names, in state
-    order, the outputs equal to the states' derivatives (see the module notes).
+    Parameters
+    ----------
+    updfcn, outfcn : callable or None
+        ``f(t, x, u, params)``: the state derivative and the outputs, as for
+        :func:`control.nlsys` (``updfcn`` ``None`` for a static block,
+        ``outfcn`` ``None`` to output the states). ``x`` and ``u`` have
+        shape ``(n,)`` or ``(n, N)`` (a batch of ``N`` scenarios); written
+        with ``xp = namespace(x, u)`` instead of numpy, they run on JAX too
+        and differentiate. ``params`` is a dict of the block's own
+        parameters by short name (``params["c"]``), per-simulation values
+        and batch arrays included.
+    inputs, outputs, states : sequence of str
+        Signal and state names.
+    name : str
+        Block name, a string without dots
+        (:func:`mrcontrol.blocks.checks.block_name`).
+    params : dict or ParameterKeys, optional
+        The block's parameters by short name with their defaults, e.g.
+        ``{"c": 3000.0}``. Their python-control keys are ``{name}_{short}``
+        (``mine_c``), as for every block of the toolbox, so inside an
+        interconnect they never collide with another block's, and a block
+        that :func:`mrcontrol.closed_loop` renames ``controller`` answers
+        to ``controller_c``. A :class:`ParameterKeys` gives the keys
+        directly: the functions then get python-control's merged parameter
+        dict and read their values with :meth:`ParameterKeys.values` (the
+        toolbox's blocks do so).
+    feedthrough : dict, optional
+        Output name to the inputs it depends on directly; outputs not named
+        depend on no input. ``None``: every output on every input (a block
+        without direct feedthrough should say so, or a loop through it is an
+        algebraic loop).
+    param_ranges : dict, optional
+        Short parameter name to its accepted range, as keyword arguments of
+        :func:`mrcontrol.blocks.checks.real_array` (``{"low": 0.0}``);
+        per-simulation values are checked against it.
+    rebuild : callable, optional
+        ``rebuild(name)``: the same block under another name
+        (:func:`renamed`); by default, for ``params`` given as a dict, the
+        block is made again with the same arguments.
+    array_api : bool, optional
+        ``True`` (default) when the functions are generic over the array
+        namespace and broadcast over a trailing batch axis (the JAX engine
+        refuses a block that says ``False``).
+    key, site, max_step
+        See :class:`BlockInfo`; ``key`` defaults to the functions
+        themselves.
+    rows : bool, optional
+        ``True``: ``updfcn`` and ``outfcn`` return sequences of rows
+        (:attr:`BlockInfo.output_rows`), stacked for python-control
+        (:func:`stack_rows`).
+    derivative_outputs : sequence of str, optional
+        The outputs equal to the states' derivatives, in state order (see
+        the module notes).
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        With the declaration as its attribute ``mrcontrol``.
+
+    Raises
+    ------
+    ValueError, TypeError
+        If an argument is of a wrong value or type (the message names it),
+        e.g. ``name`` is not a block name, or ``feedthrough``,
+        ``param_ranges`` or ``derivative_outputs`` name unknown signals or
+        parameters.
+
+    Examples
+    --------
+    >>> import mrcontrol
+    >>> from mrcontrol.blocks import make_block, namespace
+    >>> def law(t, x, u, params):
+    ...     return namespace(x, u).stack([-params["c"] * u[0]])
+    >>> ctrl = make_block(None, law, inputs=["v_s"], outputs=["F_desired"], name="mine",
+    ...                   params={"c": 3000.0}, feedthrough={"F_desired": ["v_s"]})
+    >>> ctrl.params
+    {'mine_c': 3000.0}
+    >>> sorted(k for k in mrcontrol.closed_loop(ctrl).params if k.startswith("controller"))
+    ['controller_c']
     """
     name = block_name(name)
+    for label, function in (("updfcn", updfcn), ("outfcn", outfcn)):
+        if function is not None and not callable(function):
+            raise TypeError(f"{label} must be a callable f(t, x, u, params) or None, "
+                            f"got {function!r}")
+    for label, names in (("inputs", inputs), ("outputs", outputs), ("states", states)):
+        for item in sequence(names, label):
+            block_name(item, f"{label} item")
+    own = not isinstance(params, ParameterKeys)
+    if own and params is not None and not isinstance(params, dict):
+        raise TypeError("params must be a dict of defaults by short name or a ParameterKeys, "
+                        f"got {type(params).__name__}")
+    if own and params is not None:
+        _check_defaults(params, "params")
+    if param_ranges is not None:        # its entries: checked by BlockInfo
+        mapping(param_ranges, "param_ranges")
+    if feedthrough is not None:
+        for output, deps in mapping(feedthrough, "feedthrough").items():
+            sequence(deps, f"feedthrough[{output!r}]")
+    if derivative_outputs is not None:
+        derivative_outputs = sequence(derivative_outputs, "derivative_outputs")
+    if rebuild is not None and not callable(rebuild):
+        raise TypeError(f"rebuild must be a callable rebuild(name) or None, got {rebuild!r}")
+    _flag(array_api, "array_api")
+    _flag(rows, "rows")
+    if own and rebuild is None:
+        arguments = dict(updfcn=updfcn, outfcn=outfcn, inputs=inputs, outputs=outputs,
+                         states=states, params=params, feedthrough=feedthrough,
+                         param_ranges=param_ranges, array_api=array_api, key=key, site=site,
+                         max_step=max_step, rows=rows, derivative_outputs=derivative_outputs)
+
+        def rebuild(new):
+            return make_block(**arguments, name=new)
+
+    keys = ParameterKeys(name, dict(params or {})) if own else params
+    unknown = [short for short in (param_ranges or {}) if short not in keys.keys]
+    if unknown:
+        raise ValueError(f"param_ranges of block {name!r} names unknown parameters {unknown}; "
+                         f"its parameters are {list(keys.keys)}")
+    if own and keys.keys:
+        if key is None:     # the functions as written identify the block, not the wrappers
+            key = ("functions", updfcn, outfcn)
+        updfcn, outfcn = _own_parameters(updfcn, keys), _own_parameters(outfcn, keys)
     if derivative_outputs is not None:
         derivative_outputs = tuple(derivative_outputs)
         unknown = [o for o in derivative_outputs if o not in outputs]
@@ -186,17 +422,27 @@ def make_block(updfcn, outfcn, *, inputs, outputs, states=(), name, params=None,
         feedthrough = {o: tuple(feedthrough.get(o, ())) for o in outputs}
     sys = control.nlsys(updfcn, outfcn, inputs=inputs, outputs=outputs,
                         states=states if states else None, name=name,
-                        params=dict(params or {}))
+                        params=dict(keys.defaults))
     sys.mrcontrol = BlockInfo(feedthrough=feedthrough, array_api=array_api,
-                              param_ranges=dict(param_ranges or {}), rebuild=rebuild,
-                              key=key, site=site, max_step=max_step,
+                              param_ranges=keys.ranges(dict(param_ranges or {})),
+                              rebuild=rebuild, key=key, site=site, max_step=max_step,
                               update_rows=update_rows, output_rows=output_rows,
                               derivative_outputs=derivative_outputs)
     return sys
 
 
 def block_info(block):
-    """The :class:`BlockInfo` of a block, or ``None`` for a block without one."""
+    """The :class:`BlockInfo` of a block, or ``None`` for a block without one.
+
+    Parameters
+    ----------
+    block : control.InputOutputSystem
+        A block (made with :func:`make_block`, or any other).
+
+    Returns
+    -------
+    BlockInfo or None
+    """
     info = getattr(block, "mrcontrol", None)
     return info if isinstance(info, BlockInfo) else None
 
@@ -211,6 +457,16 @@ def namespace(*arrays):
     array API, and is faster than a wrapper on the hot path); anything else
     gets what :func:`array_api_compat.array_namespace` finds (jax.numpy for
     JAX arrays and tracers).
+
+    Parameters
+    ----------
+    *arrays
+        A block function's arguments, e.g. ``namespace(x, u)``.
+
+    Returns
+    -------
+    module
+        The array namespace (``numpy`` or, under JAX, ``jax.numpy``).
     """
     others = [a for a in arrays if a is not None and not isinstance(a, _NUMPY_TYPES)]
     if not others:
@@ -219,12 +475,39 @@ def namespace(*arrays):
 
 
 def is_numpy(xp):
-    """True when ``xp`` is numpy's namespace (value checks may then raise)."""
+    """True when ``xp`` is numpy's namespace (value checks may then raise).
+
+    Parameters
+    ----------
+    xp : module
+        An array namespace, as :func:`namespace` returns.
+
+    Returns
+    -------
+    bool
+    """
     return xp is np
 
 
 def renamed(block, name):
-    """``block`` under another name; a declared block is rebuilt so its keys follow."""
+    """``block`` under another name; a declared block is rebuilt so its keys follow.
+
+    Parameters
+    ----------
+    block : control.NonlinearIOSystem
+        A block. One made with :func:`make_block` is rebuilt under ``name``
+        (its parameter keys become ``{name}_{short}``); any other is copied
+        under ``name`` with its keys unchanged. A sampled block stays sampled.
+    name : str
+        The new name.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+    """
+    if not isinstance(block, control.InputOutputSystem):
+        raise TypeError(f"block must be a control.InputOutputSystem, got {block!r}")
+    block_name(name)
     if block.name == name:
         return block
     info = block_info(block)

@@ -41,7 +41,7 @@ def static_controller(law, inputs, output, params, name, *, factory, arguments, 
         return xp.reshape(xp.broadcast_to(out, batch), (1, *batch))
 
     return make_block(
-        None, outfcn, inputs=inputs, outputs=[output], name=name, params=keys.defaults,
-        feedthrough={output: tuple(inputs)}, param_ranges=keys.ranges(ranges),
+        None, outfcn, inputs=inputs, outputs=[output], name=name, params=keys,
+        feedthrough={output: tuple(inputs)}, param_ranges=ranges,
         rebuild=lambda new: factory(**arguments, name=new),
         key=(factory.__module__, factory.__qualname__, *key), max_step=max_step)

@@ -71,6 +71,8 @@ def pid_controller(signal="v_s", kp=3000.0, ki=0.0, kd=0.0, derivative_tau=2e-3,
         for :func:`mrcontrol.failsafe`, and both states are frozen, so the
         controller recovers with the sensor.
     """
+    if not isinstance(signal, str):             # one signal, not a list of them
+        raise TypeError(f"signal must be one signal name (a str), got {signal!r}")
     check_signal_names(signal, SENSOR_SIGNALS, "signal")
     gains = {"kp": check_value(kp, "kp"), "ki": check_value(ki, "ki"),
              "kd": check_value(kd, "kd")}
@@ -93,16 +95,16 @@ def pid_controller(signal="v_s", kp=3000.0, ki=0.0, kd=0.0, derivative_tau=2e-3,
 
     return make_block(
         updfcn, outfcn, inputs=[signal], outputs=["F_desired"],
-        states=["integral", "filtered"], name=name, params=keys.defaults,
-        feedthrough={"F_desired": (signal,)}, param_ranges=keys.ranges({}),
+        states=["integral", "filtered"], name=name, params=keys,
+        feedthrough={"F_desired": (signal,)},
         rebuild=lambda new: pid_controller(signal, *gains.values(), derivative_tau=tau,
                                            name=new),
         key=("pid", signal, tau), max_step=tau)
 
 
-def _deflection_model(params):
+def _deflection_model(car):
     """Passive model in the coordinates ``z`` of :data:`LQR_STATE_SIGNALS`."""
-    sys = passive_statespace(params)
+    sys = passive_statespace(car)
     transform = np.eye(6)
     transform[0, 1] = transform[1, 2] = -1.0     # x_p - x_s, x_s - x_us
     inverse = np.linalg.inv(transform)
@@ -111,7 +113,7 @@ def _deflection_model(params):
     return sys, transform, inverse, a_z, b_z
 
 
-def lqr_gains(params=None, *, seat_acceleration=1.0, suspension_travel=0.0, tyre_load=0.0,
+def lqr_gains(car=None, *, seat_acceleration=1.0, suspension_travel=0.0, tyre_load=0.0,
               force=1e-7):
     """LQR state-feedback gains for an active damper force, from :func:`control.lqr`.
 
@@ -123,8 +125,8 @@ def lqr_gains(params=None, *, seat_acceleration=1.0, suspension_travel=0.0, tyre
 
     Parameters
     ----------
-    params : QuarterCarParams, optional
-        Plant parameters.
+    car : QuarterCarParams, optional
+        Plant parameters; the paper's values by default.
     seat_acceleration, suspension_travel, tyre_load : float, optional
         Weights ``q_a`` (per (m/s^2)^2), ``q_s`` and ``q_t`` (per m^2), >= 0.
     force : float, optional
@@ -139,7 +141,7 @@ def lqr_gains(params=None, *, seat_acceleration=1.0, suspension_travel=0.0, tyre
                check_value(suspension_travel, "suspension_travel", low=0.0),
                check_value(tyre_load, "tyre_load", low=0.0)]
     r = check_value(force, "force", low=0.0, low_open=True)
-    sys, _, inverse, a_z, b_z = _deflection_model(params)
+    sys, _, inverse, a_z, b_z = _deflection_model(QuarterCarParams.coerce(car, "car"))
     index = [sys.output_labels.index(s) for s in ("a_p", "suspension_travel")]
     c_y = np.vstack([sys.C[index] @ inverse, np.eye(6)[2]])
     d_y = np.vstack([sys.D[index][:, [1]], [[0.0]]])
@@ -161,14 +163,14 @@ def lqr_gains(params=None, *, seat_acceleration=1.0, suspension_travel=0.0, tyre
     return gains
 
 
-def lqr_controller(params=None, gains=None, *, mode="inverse", i_max=2.0, width=1e5,
+def lqr_controller(car=None, gains=None, *, mode="inverse", i_max=2.0, width=1e5,
                    name="controller", **weights):
     """Clipped-optimal LQR: the active optimum, clipped to what the damper can give.
 
     Parameters
     ----------
-    params : QuarterCarParams, optional
-        Plant parameters for the design.
+    car : QuarterCarParams, optional
+        Plant parameters for the design; the paper's values by default.
     gains : array_like, shape (6,), optional
         State-feedback gains; :func:`lqr_gains` with ``weights`` by default.
     mode : {"inverse", "dyke"}, optional
@@ -193,7 +195,7 @@ def lqr_controller(params=None, gains=None, *, mode="inverse", i_max=2.0, width=
         Inputs :data:`LQR_STATE_SIGNALS` (plus ``F_MR`` in ``"dyke"``
         mode); output ``F_desired`` or ``i_cmd``.
     """
-    p = QuarterCarParams.coerce(params)
+    p = QuarterCarParams.coerce(car, "car")
     choice(mode, "mode", ("inverse", "dyke"))
     k = lqr_gains(p, **weights) if gains is None else real_array(gains, "gains").ravel()
     if k.shape != (6,):
@@ -210,7 +212,7 @@ def lqr_controller(params=None, gains=None, *, mode="inverse", i_max=2.0, width=
     common = {"factory": lqr_controller, "key": (mode, k, k_t)}
     if mode == "inverse":
         return static_controller(lambda s, _: desired(s), LQR_STATE_SIGNALS, "F_desired", {},
-                                 name, arguments={"params": p, "gains": k}, ranges={},
+                                 name, arguments={"car": p, "gains": k}, ranges={},
                                  **common)
     if mode == "dyke":
         currents = {"i_min": 0.0, "i_max": check_value(i_max, "i_max", low=0.0, low_open=True),
@@ -222,7 +224,7 @@ def lqr_controller(params=None, gains=None, *, mode="inverse", i_max=2.0, width=
 
         return static_controller(
             law, [*LQR_STATE_SIGNALS, "F_MR"], "i_cmd", currents, name,
-            arguments={"params": p, "gains": k, "mode": mode, "i_max": currents["i_max"],
+            arguments={"car": p, "gains": k, "mode": mode, "i_max": currents["i_max"],
                        "width": currents["width"]}, ranges=_CURRENT_RANGES,
             max_step=DYKE_STEP, **common)
     raise ValueError(f"mode must be 'inverse' or 'dyke', got {mode!r}")

@@ -212,8 +212,8 @@ def fuzzy_controller(vs_scale=0.5, vrel_scale=1.0, force_scale=1500.0, system=No
 
     return make_block(
         None, outfcn, inputs=["v_s", "v_rel"], outputs=["F_desired"], name=name,
-        params=keys.defaults, feedthrough={"F_desired": ("v_s", "v_rel")},
-        param_ranges=keys.ranges({s: {"low": 0.0, "low_open": True} for s in _SCALES}),
+        params=keys, feedthrough={"F_desired": ("v_s", "v_rel")},
+        param_ranges={s: {"low": 0.0, "low_open": True} for s in _SCALES},
         rebuild=lambda new_name: fuzzy_controller(*scales, system=fis, name=new_name),
         key=("fuzzy_controller", format_fis(fis), fis.resolution))
 

@@ -69,8 +69,8 @@ SH_ADD_STEP = 3.125e-5
 
 #: Fixed step (s) the engines use for the on-off laws (:func:`skyhook_on_off`,
 #: :func:`add_controller`): at the default 1 ms their switching moves the
-#: Table-3 metrics by up to 0.22 % against python-control, at 0.5 ms by 0.13 %
-#: (``benchmarks/engine_accuracy.py``), so they keep the margin of 0.5 ms.
+#: Table-3 metrics by about 0.2 % against python-control, at 0.5 ms by about
+#: 0.1 % (``benchmarks/engine_accuracy.py``), within the 0.5 % goal with margin.
 ON_OFF_STEP = 5e-4
 
 _NONNEGATIVE = {"low": 0.0}

@@ -109,9 +109,9 @@ SPENCER_1997 = SpencerParameters(
     u_max=2.25)
 
 #: Solver settings for closed loops containing the Bouc-Wen block, to pass as
-#: ``**BOUC_WEN_SOLVER_SETTINGS`` to :func:`mrcontrol.simulate.simulate`.
-#: The ``z`` equation has a local rate of about 2 gamma |x'| |z| (7e3 1/s at
-#: 0.16 m/s, 5e4 1/s at 1 m/s): stiff at the piston speeds of a step, so an
+#: ``**BOUC_WEN_SOLVER_SETTINGS`` to :func:`mrcontrol.simulate`.
+#: The ``z`` equation has a local rate of about :math:`2 \gamma |\dot x| |z|`
+#: (7e3 1/s at 0.16 m/s, 5e4 1/s at 1 m/s): stiff at the piston speeds of a step, so an
 #: implicit-switching solver (LSODA) is used. atol 1e-9 is far below the
 #: smallest state scale (z ~ 6e-3 m, y ~ 1e-3 m).
 BOUC_WEN_SOLVER_SETTINGS = {

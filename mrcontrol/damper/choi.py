@@ -391,7 +391,7 @@ def _branch_weight(branch):
     return w
 
 
-def loop_branch(model=None, params=None, *, tau=1e-3, margin=2.0):
+def loop_branch(model=None, car=None, *, tau=1e-3, margin=2.0):
     """Branch mechanism for a Choi damper inside a closed loop, free of relay chatter.
 
     At zero piston velocity the two curves of the Choi model are apart by
@@ -414,8 +414,8 @@ def loop_branch(model=None, params=None, *, tau=1e-3, margin=2.0):
     model : ChoiPolynomialDamper, BranchedDamper or two-branch model, optional
         The damper model (an object with ``i_max`` and ``branch_force_xp``,
         see :class:`BranchedDamper`); default Choi, corrected coefficients.
-    params : QuarterCarParams, optional
-        Plant parameters (the body and wheel masses).
+    car : QuarterCarParams, optional
+        Plant parameters (the body and wheel masses); the paper's by default.
     tau : float, optional
         Time constant of the acceleration filter (s), default 1 ms.
     margin : float, optional
@@ -427,7 +427,7 @@ def loop_branch(model=None, params=None, *, tau=1e-3, margin=2.0):
     """
     model = ChoiPolynomialDamper() if model is None else model
     model = BranchedDamper(model).model         # a two-branch model, or a TypeError
-    p = QuarterCarParams.coerce(params)
+    p = QuarterCarParams.coerce(car, "car")
     margin = at_most(real(margin, "margin", low=1.0), 1e6, "margin")
     v, i = np.asarray(0.0), np.asarray(float(model.i_max))
     with np.errstate(all="ignore"):

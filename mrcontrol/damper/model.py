@@ -314,8 +314,9 @@ def as_damper_model(model, argument="model"):
     Raises ``TypeError`` naming ``argument`` and what is missing.
     """
     if isinstance(model, type):
-        raise TypeError(f"{argument} must be a damper model instance (mrcontrol.damper.DamperModel), "
-                        f"got the class {model.__name__}; call it")
+        raise TypeError(f"{argument} must be a damper model instance "
+                        f"(mrcontrol.damper.DamperModel), got the class {model.__name__}; "
+                        "call it")
     missing = [] if callable(getattr(model, "force_xp", None)) else ["force_xp"]
     names = getattr(model, "state_names", None)
     if not isinstance(names, (tuple, list)) or not all(isinstance(s, str) for s in names):

@@ -2,17 +2,23 @@
 
 :mod:`.graph` reads the evaluation order from an interconnect's own
 connection maps and its blocks' direct feedthrough; :mod:`.core` holds the
-one right-hand side and the RK4 scheme on a breakpoint-aligned grid;
-:mod:`.backends` runs it with numpy or compiled with JAX; :mod:`.prepare`
-checks the public arguments before anything runs; :mod:`.simulate` and
-:mod:`.batch` are the front doors, :func:`simulate` (one scenario) and
-:func:`simulate_batch` (many).
+one right-hand side and the Runge-Kutta step on a breakpoint-aligned grid,
+:mod:`.solvers` the fixed-step schemes (Butcher tableaux: RK4 and others);
+:mod:`.prepare` checks the public arguments before anything runs and builds
+the one problem every engine runs: :mod:`.backends` with numpy or compiled
+with JAX, :mod:`.reference` with python-control's adaptive solver between
+the problem's breakpoints; :mod:`.response` turns any engine's arrays into
+the same response. :mod:`.simulation` and :mod:`.batch` are the front
+doors, :func:`simulate` (one scenario, any engine) and
+:func:`simulate_batch` (many, numpy or JAX).
 """
 
 from .backends import ENGINES, available_engines
 from .batch import simulate_batch
 from .graph import AlgebraicLoopError, sampled_blocks, system_graph
 from .simulation import DEFAULT_SOLVER_OPTIONS, simulate
+from .solvers import SOLVERS, ButcherTableau, get_solver
 
-__all__ = ["simulate", "simulate_batch", "DEFAULT_SOLVER_OPTIONS", "ENGINES", "available_engines", "system_graph",
-           "sampled_blocks", "AlgebraicLoopError"]
+__all__ = ["simulate", "simulate_batch", "DEFAULT_SOLVER_OPTIONS", "ENGINES",
+           "available_engines", "system_graph", "sampled_blocks", "AlgebraicLoopError",
+           "SOLVERS", "ButcherTableau", "get_solver"]

@@ -2,10 +2,11 @@
 
 Both run a :class:`Problem` (a system graph, a time grid, initial states,
 parameters and sampled external inputs, all numpy) and return the sampled
-outputs. The JAX engine traces the right-hand side of
-:mod:`mrcontrol.engine.core` once per system *structure* (the graph's key)
-into one ``jax.jit``-compiled ``lax.scan`` over output intervals, each a
-``lax.scan`` over its RK4 sub-steps. Parameters, inputs and initial states
+outputs. Both step with the problem's scheme, a Butcher tableau of
+:mod:`mrcontrol.engine.solvers` (RK4 by default). The JAX engine traces the
+right-hand side of :mod:`mrcontrol.engine.core` once per system *structure*
+(the graph's key) and scheme into one ``jax.jit``-compiled ``lax.scan`` over
+output intervals, each a ``lax.scan`` over its sub-steps. Parameters, inputs and initial states
 are arguments of the compiled function, so a new gain, mass or road reuses
 it; JAX compiles again only for new array shapes (another batch size or
 duration). It computes in float64 inside ``jax.enable_x64(True)``, without
@@ -19,7 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .core import make_functions, rk4_step
+from .core import make_functions, rk_step
+from .solvers import RK4
 
 __all__ = ["Problem", "ENGINES", "available_engines", "run_numpy", "run_jax", "jax_function",
            "is_warm"]
@@ -45,7 +47,8 @@ class Problem:
     x0 : numpy.ndarray, shape (n_states, N)
     params : dict
         Every parameter key: a float or an array of shape ``(N,)``.
-    stage_inputs : numpy.ndarray, shape (n_intervals, m, 3, n_inputs, R)
+    stage_inputs : numpy.ndarray, shape (n_intervals, m, n_nodes, n_inputs, R)
+        The inputs at the solver's nodes of every sub-step.
     sample_inputs : numpy.ndarray, shape (n_samples, n_inputs, R)
         ``R`` is 1 (shared inputs) or ``N``.
     rows : tuple of int
@@ -55,6 +58,8 @@ class Problem:
     sample_flags : numpy.ndarray of bool, shape (n_intervals, m, n_sampled)
         Sub-steps that end on a sample instant of each sampled leaf
         (:func:`mrcontrol.engine.core.sample_flags`).
+    solver : ButcherTableau
+        The fixed-step scheme (:mod:`mrcontrol.engine.solvers`), RK4 by default.
     """
 
     graph: object
@@ -66,6 +71,7 @@ class Problem:
     rows: tuple
     return_x: bool = False
     sample_flags: np.ndarray = None
+    solver: object = RK4
 
     def __post_init__(self):
         if self.sample_flags is None:
@@ -80,9 +86,8 @@ class Problem:
 # glibc's malloc raises its mmap threshold, and with it (twice that) the size of
 # free memory it keeps at the top of the heap, to the largest block it has freed
 # by munmap, up to 32 MB. An evaluation of the fuzzy loop on 10,000 scenarios
-# frees a few MB of temporaries; below the threshold they made glibc shrink and
-# regrow the heap over and over (measured: 660 page faults per RK4 step, a fifth
-# of the run in the kernel, against 6 once the threshold is up). Allocating and
+# frees a few MB of temporaries; below the threshold glibc shrinks and regrows
+# the heap over and over (hundreds of page faults per RK4 step). Allocating and
 # freeing one untouched 16 MB block (no page is ever touched) raises the
 # threshold once, as the program's own first large temporary would; other
 # allocators take it as one allocation.
@@ -108,6 +113,7 @@ def run_numpy(problem):
     _prime_allocator()
     derivative, outputs, sample = make_functions(problem.graph, np)
     grid, rows, params, flags = problem.grid, problem.rows, problem.params, problem.sample_flags
+    solver = problem.solver
     x = np.array(problem.x0, dtype=float)
     n_samples = grid.time.size
     y = np.empty((len(rows), problem.size, n_samples))
@@ -124,12 +130,13 @@ def run_numpy(problem):
             # the outputs at the interval's start come from the first stage of its
             # first step (which starts there, on the sample's inputs)
             if j == 0:
-                x, y[:, :, s] = rk4_step(derivative, x, float(grid.starts[s, j]), h, stage,
-                                         params, held, rows)
+                x, y[:, :, s] = rk_step(solver, derivative, x, float(grid.starts[s, j]), h,
+                                        stage, params, held, rows)
             else:
-                x = rk4_step(derivative, x, float(grid.starts[s, j]), h, stage, params, held)
-            if flags[s, j].any():
-                held = sample(float(grid.ends[s, j]), x, list(stage[2]), params, held,
+                x = rk_step(solver, derivative, x, float(grid.starts[s, j]), h, stage, params,
+                            held)
+            if flags[s, j].any():       # renewed on the inputs at the step's end
+                held = sample(float(grid.ends[s, j]), x, list(stage[-1]), params, held,
                               tuple(bool(f) for f in flags[s, j]))
     y[:, :, -1] = outputs(float(grid.time[-1]), x, list(problem.sample_inputs[-1]), params,
                           rows, held)
@@ -144,30 +151,90 @@ _COMPILED = {}
 # jax_function); below it, one stacked array, whose loop has less overhead.
 ROWS_FROM = 32
 
-#: RK4 as a loop over its four stages: stage ``s`` evaluates the right-hand
-#: side at ``x + A[s] h k_prev`` and time ``t0 + A[s] h`` with the stage
-#: inputs ``STAGE_INPUT[s]`` (start, middle, end), and the step adds
-#: ``h * sum(B[s] k_s)``.
-_RK4_A = (0.0, 0.5, 0.5, 1.0)
-_RK4_B = (1 / 6, 1 / 3, 1 / 3, 1 / 6)
-_RK4_STAGE_INPUT = (0, 1, 1, 2)
+
+def _jax_scheme(solver, derivative, rows, stack, split):
+    """``rk(x, t0, h, stage, params, held) -> (x_new, outputs at t0)`` of a tableau.
+
+    The first stage is traced apart from the others: it also gives the
+    outputs at ``t0``, which inside a stage loop XLA would compute on every
+    stage. A scheme whose stages each use only the previous slope
+    (:attr:`~mrcontrol.engine.solvers.ButcherTableau.bidiagonal`: RK4,
+    Bogacki-Shampine, Heun) runs its other stages as one ``lax.scan``:
+    stage ``s`` evaluates the right-hand side at ``x + a[s][s-1] h k_prev``
+    and ``t0 + a[s][s-1] h`` (for such a scheme ``a[s][s-1] = c[s]``) on the
+    inputs at its node, and the step adds ``h * sum(b[s] k_s)``. Any other
+    tableau has its stages unrolled.
+    """
+    import jax
+    import jax.numpy as jnp
+
+    tree_map = jax.tree_util.tree_map
+    count, nodes = solver.stages, solver.node_index
+    c = [float(v) for v in solver.c]
+    b = [float(v) for v in solver.b]
+
+    def first(x, t0, stage, params, held):
+        k1, y = derivative(t0, stack(x), list(stage[nodes[0]]), params, held, rows)
+        return split(k1), y
+
+    if solver.bidiagonal:
+        coef_a = jnp.asarray([0.0] + [float(solver.a[i][i - 1]) for i in range(1, count)])
+        coef_b = jnp.asarray(b)
+        node = jnp.asarray(nodes)
+
+        def rk(x, t0, h, stage, params, held):
+            k1, y = first(x, t0, stage, params, held)
+
+            def body(carry, s):
+                acc, k_prev = carry
+                x_stage = tree_map(lambda a, k: a + (coef_a[s] * h) * k, x, k_prev)
+                k = split(derivative(t0 + coef_a[s] * h, stack(x_stage),
+                                     list(stage[node[s]]), params, held))
+                return (tree_map(lambda a, q: a + coef_b[s] * q, acc, k), k), None
+
+            start = tree_map(lambda q: coef_b[0] * q, k1)
+            (acc, _), _ = jax.lax.scan(body, (start, k1), jnp.arange(1, count))
+            return tree_map(lambda a, q: a + h * q, x, acc), y
+
+        return rk
+
+    a = [[float(v) for v in row] for row in solver.a]
+
+    def rk(x, t0, h, stage, params, held):
+        k1, y = first(x, t0, stage, params, held)
+        slopes = [k1]
+        for i in range(1, count):
+            x_stage = x
+            for j, q in enumerate(a[i]):
+                if q:
+                    x_stage = tree_map(lambda v, k, q=q: v + (q * h) * k, x_stage, slopes[j])
+            slopes.append(split(derivative(t0 + c[i] * h, stack(x_stage),
+                                           list(stage[nodes[i]]), params, held)))
+        acc = tree_map(lambda q: b[0] * q, slopes[0])
+        for i in range(1, count):
+            if b[i]:
+                acc = tree_map(lambda v, k, q=b[i]: v + q * k, acc, slopes[i])
+        return tree_map(lambda v, q: v + h * q, x, acc), y
+
+    return rk
 
 
-def jax_function(graph, rows, return_x, layout="rows", materialize=None):
+def jax_function(graph, rows, return_x, layout="rows", materialize=None, solver=RK4):
     """The (uncompiled) JAX function of a graph: ``run(x0, params, grid arrays, inputs)``.
 
     ``run(x0, params, time, starts, steps, ends, flags, stage_inputs,
     sample_inputs)`` returns ``(outputs, states)`` with outputs of shape
     ``(n_samples, n_rows, N)`` (states ``None`` unless ``return_x``).
 
-    Each RK4 step evaluates its first stage, which also gives the outputs at
-    the step's start, and then a ``lax.scan`` over its other three stages, so
-    the right-hand side is traced twice, not four times, and each stage's
+    Each step of the ``solver``'s scheme (a
+    :class:`~mrcontrol.engine.solvers.ButcherTableau`, RK4 by default)
+    evaluates its first stage, which also gives the outputs at the step's
+    start, and then a ``lax.scan`` over its other stages, so the right-hand
+    side is traced twice, not once per stage, and each stage's
     derivative is a loop-carried value: XLA on CPU compiles
     every derivative row as its own fused loop, which recomputes the
     intermediates the rows share (the damper force, the controller), and
-    unrolled stages make each row recompute the earlier stages' as well
-    (measured 1.6-2x slower at N = 1,000).
+    unrolled stages would make each row recompute the earlier stages' as well.
 
     With ``layout="rows"`` the state is carried as a tuple of ``(N,)`` rows,
     not one ``(n, N)`` array, which XLA fuses better for many scenarios; for
@@ -186,9 +253,6 @@ def jax_function(graph, rows, return_x, layout="rows", materialize=None):
     materialize = layout == "rows" if materialize is None else materialize
     derivative, outputs, sample = make_functions(graph, jnp, materialize=materialize)
     n = graph.nstates
-    tree_map = jax.tree_util.tree_map
-    coef_a, coef_b = jnp.asarray(_RK4_A), jnp.asarray(_RK4_B)
-    stage_input = jnp.asarray(_RK4_STAGE_INPUT)
 
     def stack(x):
         if layout != "rows":
@@ -198,30 +262,15 @@ def jax_function(graph, rows, return_x, layout="rows", materialize=None):
     def split(x):
         return x if layout != "rows" else tuple(x[k] for k in range(n))
 
-    def rk4(x, t0, h, stage, params, held):
-        # The first stage is traced apart from the other three: it also gives the
-        # outputs at t0, which inside the stage loop XLA computed on every stage.
-        k1, y = derivative(t0, stack(x), list(stage[0]), params, held, rows)
-        k1 = split(k1)
-
-        def body(carry, s):
-            acc, k_prev = carry
-            x_stage = tree_map(lambda a, k: a + (coef_a[s] * h) * k, x, k_prev)
-            k = split(derivative(t0 + coef_a[s] * h, stack(x_stage),
-                                 list(stage[stage_input[s]]), params, held))
-            return (tree_map(lambda a, q: a + coef_b[s] * q, acc, k), k), None
-
-        first = tree_map(lambda q: coef_b[0] * q, k1)
-        (acc, _), _ = jax.lax.scan(body, (first, k1), jnp.arange(1, 4))
-        return tree_map(lambda a, q: a + h * q, x, acc), y
+    rk = _jax_scheme(solver, derivative, rows, stack, split)
 
     def step(carry, item, params):
         x, held = carry
         t0, h, t_end, flag, stage = item
-        x, y = rk4(x, t0, h, stage, params, held)
+        x, y = rk(x, t0, h, stage, params, held)
         if held:
-            def renew(x, held):
-                return sample(t_end, stack(x), list(stage[2]), params, held,
+            def renew(x, held):         # on the inputs at the step's end (the last node)
+                return sample(t_end, stack(x), list(stage[-1]), params, held,
                               tuple(flag[j] for j in range(len(held))))
 
             held = jax.lax.cond(jnp.any(flag), renew, lambda x, held: held, x, held)
@@ -264,14 +313,14 @@ def _layout(graph, size):
     return "rows" if size >= ROWS_FROM and graph.nstates else "stacked"
 
 
-def _compiled(graph, rows, return_x, size):
+def _compiled(graph, rows, return_x, size, solver=RK4):
     import jax
 
     layout = _layout(graph, size)
-    key = (graph.key, rows, return_x, layout)
+    key = (graph.key, rows, return_x, layout, solver)
     fn = _COMPILED.get(key)
     if fn is None:
-        run = jax_function(graph, rows, return_x, layout)
+        run = jax_function(graph, rows, return_x, layout, solver=solver)
 
         def samples_last(*args):
             # python-control's layout, transposed by XLA on the worker's thread
@@ -306,7 +355,7 @@ def _shapes(problem):
     """The compiled function and argument shapes of a problem (what a JAX trace depends on)."""
     params = tuple(sorted((k, np.shape(v)) for k, v in problem.params.items()))
     return (problem.graph.key, problem.rows, problem.return_x,
-            _layout(problem.graph, problem.size), problem.x0.shape,
+            _layout(problem.graph, problem.size), problem.solver, problem.x0.shape,
             problem.grid.shape, problem.stage_inputs.shape, problem.sample_inputs.shape,
             problem.sample_flags.shape, params)
 
@@ -327,7 +376,8 @@ def run_jax(problem):
     import jax
 
     with jax.enable_x64(True):
-        fn = _compiled(problem.graph, problem.rows, problem.return_x, problem.size)
+        fn = _compiled(problem.graph, problem.rows, problem.return_x, problem.size,
+                       problem.solver)
         ys, xs = fn(*jax_arguments(problem))
         _WARM.add(_shapes(problem))
         # read-only views of JAX's buffers (run_problem copies them into its result)

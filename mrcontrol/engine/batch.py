@@ -5,21 +5,15 @@ one road each, any block parameter as a scalar or as one value per scenario
 -- and returns a multi-trace :class:`control.TimeResponseData` (one trace per
 scenario) that :func:`mrcontrol.rms`, :func:`mrcontrol.peak` and the plots
 accept.
-
-Migration from mrcontrol 0.1: the first argument is now the *system* (for
-example ``closed_loop(skyhook())``), not a controller; ``block_params`` is
-now ``params`` (the same python-control keys); the result is a
-``TimeResponseData`` whose ``rms(batch, "a_p")`` replaces
-``batch.rms("a_p")``.
 """
 
 from __future__ import annotations
 
 import control
-import numpy as np
 
 from .backends import run_jax, run_numpy
 from .prepare import prepare, run_problem
+from .response import engine_response
 
 __all__ = ["simulate_batch"]
 
@@ -36,46 +30,10 @@ def _check_system(system, road_input):
             "system, not the controller")
 
 
-def engine_response(system, spec, y, x, *, multi_trace, inputs=None):
-    """A :class:`control.TimeResponseData` from an engine run (private helper)."""
-    labels = [system.output_labels[r] for r in spec["rows"]]
-    time = spec["grid"].time
-    # a sum is finite when every value is (one pass, no mask of the whole
-    # result); only where it is not (or overflows) are the values searched
-    if not np.isfinite(np.sum(y)) and (bad := ~np.isfinite(y)).any():
-        col = int(np.argmax(bad.any(axis=(0, 1))))          # the earliest time
-        rows_bad, traces = np.nonzero(bad[:, :, col])
-        where = f" in scenario {traces[0]}" if multi_trace else ""
-        names = ", ".join(repr(labels[r]) for r in sorted(set(rows_bad)))
-        raise ValueError(
-            f"the response of {system.name!r} diverged{where}: output(s) {names} not "
-            f"finite at t = {time[col]:.6g} s (simulated with engine {spec['engine']!r}); "
-            "check the parameters and inputs, or reduce step")
-    if not multi_trace:
-        y, x = y[:, 0], (None if x is None else x[:, 0])
-    # python-control's constructor copies its arrays (np.array); the engine's are
-    # fresh and the caller's alone, so the response is checked and built on the
-    # first sample and then given the whole arrays (the copy of 10,000
-    # scenarios of 4 s took 1.8-2.6 s after a JAX run, benchmarks/engine_costs.py,
-    # and doubled the memory they need)
-    first = (slice(None),) * (y.ndim - 1) + (slice(0, 1),)
-    response = control.TimeResponseData(
-        time[:1], y[first], None if x is None else x[first],
-        None if inputs is None else inputs[..., :1], output_labels=labels,
-        input_labels=list(system.input_labels) if inputs is not None else None,
-        state_labels=system.state_labels if x is not None else None, sysname=system.name,
-        title=f"Road response of {system.name} (engine: {spec['engine']})",
-        return_x=x is not None, multi_trace=multi_trace, issiso=False,
-        trace_labels=[f"scenario {k}" for k in range(y.shape[1])] if multi_trace else None)
-    response.t, response.y, response.x, response.u = time, y, x, inputs
-    response.engine = spec["engine"]
-    return response
-
-
 def simulate_batch(system, roads, duration, *, params=None, engine=None, outputs=None,
                    dt=1e-3, step=None, n=None, inputs=None, x0=None, road_input="x_r",
-                   return_states=False):
-    """Simulate ``N`` scenarios of one system at once, with fixed-step RK4.
+                   return_states=False, solver=None):
+    """Simulate ``N`` scenarios of one system at once, with fixed-step RK4 (or ``solver``).
 
     Parameters
     ----------
@@ -115,6 +73,11 @@ def simulate_batch(system, roads, duration, *, params=None, engine=None, outputs
         Name of the road input, default ``"x_r"``.
     return_states : bool, optional
         Also return the states.
+    solver : str or ButcherTableau, optional
+        Fixed-step scheme: ``"rk4"``, ``"bosh3"``, ``"heun"``
+        (:data:`mrcontrol.engine.solvers.SOLVERS`) or a
+        :class:`~mrcontrol.engine.solvers.ButcherTableau`; by default
+        ``mrcontrol.config.defaults["engine.solver"]`` (``"rk4"``).
 
     Returns
     -------
@@ -126,7 +89,7 @@ def simulate_batch(system, roads, duration, *, params=None, engine=None, outputs
     Raises
     ------
     ValueError
-        Raised before any simulation for an unknown engine or parameter key,
+        Raised before any simulation for an unknown engine, solver or parameter key,
         an out-of-range value, mismatched per-scenario lengths, ``n < 1``,
         an empty road list, or results that would not fit in memory; after
         it, if the response is not finite (the message names the signal,
@@ -148,7 +111,7 @@ def simulate_batch(system, roads, duration, *, params=None, engine=None, outputs
     _check_system(system, road_input)
     spec = prepare(system, roads, duration, n=n, params=params, inputs=inputs, x0=x0,
                    road_input=road_input, outputs=outputs, dt=dt, step=step,
-                   return_x=return_states, engine=engine)
+                   return_x=return_states, engine=engine, solver=solver)
     if spec["engine"] == "python-control":
         raise ValueError("simulate_batch runs on the 'numpy' or 'jax' engine; use "
                          "mrcontrol.simulate(..., engine='python-control') per scenario")

@@ -1,4 +1,4 @@
-"""One right-hand side and one RK4 scheme for every engine.
+"""One right-hand side and one Runge-Kutta step for every engine.
 
 :func:`make_functions` turns a :class:`~mrcontrol.engine.graph.SystemGraph`
 into ``derivative(t, x, u, params)`` and ``outputs(t, x, u, params, rows)``
@@ -8,23 +8,27 @@ jax.numpy): each stage calls the blocks' own output functions in the
 schedule's order, forms every block input from the interconnect's linear
 maps, then calls the update functions.
 
-:class:`TimeGrid` is the fixed-step grid of classical Runge-Kutta: output
-samples every ``dt``, ``dt / step`` steps between samples, each step cut
-where a road (or fault) breakpoint falls inside it, so that no jump is ever
-integrated across; the sub-steps of an output interval are padded to the
-same count with zero-length steps (which change nothing), so the compiled
-loop has fixed shapes. :func:`rk4_step` is one step; :func:`sample_flags` marks the sub-steps that
-end on a sample instant of a sampled block (its held outputs are renewed
-there).
+:class:`TimeGrid` is the fixed-step grid: output samples every ``dt``,
+``dt / step`` steps between samples, each step cut where a road (or fault)
+breakpoint falls inside it, so that no jump is ever integrated across; the
+sub-steps of an output interval are padded to the same count with
+zero-length steps (which change nothing), so the compiled loop has fixed
+shapes. :func:`rk_step` is one step of any explicit scheme
+(:class:`~mrcontrol.engine.solvers.ButcherTableau`); :func:`sample_flags`
+marks the sub-steps that end on a sample instant of a sampled block (its
+held outputs are renewed there).
 """
 
 from __future__ import annotations
 
+import functools
 import math
+from fractions import Fraction
 
 import numpy as np
 
-__all__ = ["make_functions", "TimeGrid", "rk4_step", "sample_flags", "sample_instants"]
+__all__ = ["make_functions", "TimeGrid", "rk_step", "step_plan", "sample_flags",
+           "sample_instants"]
 
 
 def make_functions(graph, xp, materialize=False):
@@ -42,22 +46,19 @@ def make_functions(graph, xp, materialize=False):
     With ``materialize`` (JAX only), each block's outputs are computed once per
     evaluation and stored, as the numpy engine does. XLA's fusion on a CPU
     copies an elementwise producer into every fusion that consumes it, so a
-    block output read by several others was computed again in each: in the
-    paper's fuzzy loop the whole controller ran in four fused loops per stage.
-    A conditional is a boundary that XLA does not fuse across, so each block's
-    outputs pass through one, ``lax.cond`` on ``isfinite(t)``, whose other
-    branch (never taken: the engines' times are finite) gives NaN outputs
-    (integer outputs unchanged). On a chunk of 512 scenarios this halves the
-    elementwise operations of the compiled loop (2,402 to 1,212) and took the
-    fuzzy loop from 1.37 to 0.90 ms per scenario on one thread; for a single
-    scenario it saved nothing measurable, and the JAX engine passes it for
-    its rows layout only (``backends.ROWS_FROM`` scenarios and more).
-    ``benchmarks/engine_costs.py`` prints these figures.
+    block output read by several others would be computed again in each (the
+    paper's fuzzy controller in four fused loops per stage). A conditional is
+    a boundary that XLA does not fuse across, so each block's outputs pass
+    through one, ``lax.cond`` on ``isfinite(t)``, whose other branch (never
+    taken: the engines' times are finite) gives NaN outputs (integer outputs
+    unchanged). It pays for many scenarios only, so the JAX engine passes it
+    for its rows layout (``backends.ROWS_FROM`` scenarios and more);
+    ``benchmarks/engine_costs.py`` measures both.
     """
     leaves, schedule, leaf_inputs = graph.leaves, graph.schedule, graph.leaf_inputs
     stored = _stored_outputs(xp) if materialize else None
     # rows of one shape into one array: numpy's constructor has a fraction of
-    # np.stack's overhead (measured 0.8 against 7.6 us for two rows of one value)
+    # np.stack's overhead on small rows
     stack = np.array if xp is np else xp.stack
     stateful = [b for b, leaf in enumerate(leaves) if leaf.updfcn is not None]
     sampled = {b: j for j, b in enumerate(graph.sampled)}
@@ -180,29 +181,71 @@ def _stored_outputs(xp):
     return stored
 
 
-def rk4_step(derivative, x, t0, h, stage, params, held=(), rows=None):
-    """One classical Runge-Kutta step from ``t0`` of length ``h``.
+@functools.cache
+def step_plan(tableau):
+    """How :func:`rk_step` combines the slopes of ``tableau``.
 
-    ``stage`` has shape ``(3, n_inputs, R)``: the external inputs at the
-    step's start (right limit), middle and end (left limit); ``held`` the
-    held outputs of sampled leaves (constant over the step). With ``rows``,
-    returns ``(x_new, outputs at t0)``, the outputs from the first stage's
+    Returns ``(stages, update)``: for each stage ``(c, node, combination)``
+    and for the step's update one ``combination``, where a combination is
+    ``(denominator, ((j, weight), ...))`` with the slopes ``j`` whose
+    coefficient is not zero. With exact (rational) coefficients the
+    denominator is their least common one and the weights are integers, so
+    the increment is ``(h / denominator) * sum(weight * k_j)``: RK4's update
+    is ``(h / 6) * (k1 + 2 k2 + 2 k3 + k4)``. Otherwise the denominator is
+    ``None`` and the weights are the coefficients (``h * sum(a_j k_j)``).
+    """
+    def combination(row):
+        terms = [(j, q) for j, q in enumerate(row) if q != 0]
+        if all(isinstance(q, Fraction) for _, q in terms):
+            d = math.lcm(*(q.denominator for _, q in terms)) if terms else 1
+            return d, tuple((j, int(q * d)) for j, q in terms)
+        return None, tuple((j, float(q)) for j, q in terms)
+
+    stages = tuple((float(c), node, combination(row))
+                   for c, node, row in zip(tableau.c, tableau.node_index, tableau.a))
+    return stages, combination(tableau.b)
+
+
+def _increment(x, h, combination, slopes):
+    """``x`` plus the combination of ``slopes`` over a step ``h``."""
+    denominator, terms = combination
+    if not terms:
+        return x
+    total = None
+    for j, w in terms:
+        value = slopes[j] if w == 1 else w * slopes[j]
+        total = value if total is None else total + value
+    return x + (h if denominator is None else h / denominator) * total
+
+
+def rk_step(tableau, derivative, x, t0, h, stage, params, held=(), rows=None):
+    """One step of the explicit Runge-Kutta scheme ``tableau`` from ``t0`` of length ``h``.
+
+    ``stage`` has shape ``(len(tableau.nodes), n_inputs, R)``: the external
+    inputs at the scheme's nodes (:attr:`~mrcontrol.engine.solvers.ButcherTableau.nodes`;
+    the step's start as its right limit, its end as its left limit); ``held``
+    the held outputs of sampled leaves (constant over the step). Written with
+    array operators only, for numpy or JAX arrays. With ``rows``, returns
+    ``(x_new, outputs at t0)``, the outputs from the first stage's
     evaluation.
     """
-    u0, um, u1 = ([row for row in stage[k]] for k in range(3))
-    if rows is None:
-        k1 = derivative(t0, x, u0, params, held)
-    else:
-        k1, y0 = derivative(t0, x, u0, params, held, rows)
-    k2 = derivative(t0 + h / 2, x + (h / 2) * k1, um, params, held)
-    k3 = derivative(t0 + h / 2, x + (h / 2) * k2, um, params, held)
-    k4 = derivative(t0 + h, x + h * k3, u1, params, held)
-    x_new = x + (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4)
+    stages, update = step_plan(tableau)
+    slopes, y0 = [], None
+    for i, (c, node, combination) in enumerate(stages):
+        u = [row for row in stage[node]]
+        x_i = _increment(x, h, combination, slopes)
+        t = t0 if c == 0 else t0 + c * h
+        if i == 0 and rows is not None:
+            k, y0 = derivative(t, x_i, u, params, held, rows)
+        else:
+            k = derivative(t, x_i, u, params, held)
+        slopes.append(k)
+    x_new = _increment(x, h, update, slopes)
     return x_new if rows is None else (x_new, y0)
 
 
 class TimeGrid:
-    """Output samples and RK4 sub-steps aligned to breakpoints.
+    """Output samples and integration sub-steps aligned to breakpoints.
 
     Parameters
     ----------
@@ -257,10 +300,23 @@ class TimeGrid:
         """``(n_intervals, sub-steps per interval)``."""
         return self.steps.shape
 
-    def stage_times(self):
-        """Times of the stage inputs, shape ``(n_intervals, m, 3)``: start, middle, end."""
-        return np.stack([self.starts, self.starts + self.steps / 2,
-                         np.nextafter(self.ends, -np.inf)], axis=-1)
+    def stage_times(self, nodes):
+        """Times of the stage inputs, shape ``(n_intervals, m, len(nodes))``.
+
+        ``nodes`` are fractions of each sub-step in ``[0, 1]`` (a scheme's
+        :attr:`~mrcontrol.engine.solvers.ButcherTableau.nodes`): 0 is the
+        sub-step's start, 1 its end, taken just before it (the left limit,
+        so that a jump at the end belongs to the next sub-step).
+        """
+        times = []
+        for node in nodes:
+            if node == 0:
+                times.append(self.starts)
+            elif node == 1:
+                times.append(np.nextafter(self.ends, -np.inf))
+            else:
+                times.append(self.starts + node * self.steps)
+        return np.stack(times, axis=-1)
 
 
 def sample_flags(grid, periods):

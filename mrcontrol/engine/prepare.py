@@ -23,14 +23,14 @@ from ..roads.profiles import Road, check_road
 from .backends import ENGINES, Problem, available_engines, is_warm
 from .core import TimeGrid, sample_flags, sample_instants
 from .graph import system_graph
+from .solvers import get_solver
 
-__all__ = ["default_step", "choose_engine",
+__all__ = ["default_step", "choose_engine", "choose_solver",
            "check_params", "prepare", "problems", "run_problem", "sampled_inputs"]
 
 # Stage inputs per chunk stay below this (bytes); larger batches run in chunks.
 # The JAX loop costs a fixed time per step plus a time per scenario, so its
-# chunks should be large (measured 17.5 ms per scenario at N = 279 against
-# 7.8 ms at N = 1,000): 1 GiB holds about 1,700 scenarios of 20 s at 1 ms steps.
+# chunks should be large: 1 GiB holds about 1,700 scenarios of 20 s at 1 ms steps.
 _STAGE_BYTES = 2**30
 
 
@@ -77,12 +77,35 @@ def choose_engine(engine, graph):
     return engine
 
 
+def choose_solver(solver, engine):
+    """The fixed-step scheme for ``engine``: a tableau, or ``None`` for python-control.
+
+    ``solver`` is a name of :data:`mrcontrol.engine.solvers.SOLVERS`, a
+    :class:`~mrcontrol.engine.solvers.ButcherTableau`, or ``None`` for
+    ``mrcontrol.config.defaults["engine.solver"]``. The python-control
+    engine integrates with :func:`scipy.integrate.solve_ivp` and refuses any
+    other scheme than the default.
+    """
+    tableau = get_solver(solver)
+    if engine == "python-control":
+        if solver is not None and tableau != get_solver(None):
+            raise ValueError(
+                f"solver {tableau.name!r} applies to the fixed-step engines ('numpy', 'jax'); "
+                "the python-control engine integrates with scipy's solve_ivp: choose its "
+                "method with solve_ivp_method=")
+        return None
+    return tableau
+
+
 def _numeric(value):
     return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 
-def check_params(graph, params, argument="params"):
+def check_params(graph, params, argument="params", numbers_only=True):
     """Validated parameter overrides: ``{key: float or array}`` and the batch size they set.
+
+    ``numbers_only`` (the fixed-step engines) also requires every default
+    to be a real number; python-control takes any value a block accepts.
 
     Returns
     -------
@@ -118,7 +141,7 @@ def check_params(graph, params, argument="params"):
         raise ValueError(f"{argument}: per-scenario arrays must all have the same length, "
                          f"got lengths {sorted(sizes)}")
     bad = [k for k, v in values.items() if not _numeric(v) and not isinstance(v, np.ndarray)]
-    if bad:
+    if bad and numbers_only:
         raise ValueError(f"parameters {bad} are not numbers; the engines need real scalar "
                          "parameters (use engine='python-control')")
     return values, (sizes.pop() if sizes else None)
@@ -170,24 +193,40 @@ def sample_road(road, times, argument):
                              "times; a road must return one height per time") from None
     bad = ~np.isfinite(values)
     if bad.any():
-        raise ValueError(f"{argument} returned a non-finite value ({values[bad][0]!r}) at "
+        raise ValueError(f"{argument} returned a non-finite value ({float(values[bad][0])!r}) at "
                          f"t = {times[bad][0]:.6g} s")
     return values.astype(float)
 
 
 def prepare(system, roads, duration, *, n=None, params=None, inputs=None, x0=None,
             road_input="x_r", outputs=None, dt=1e-3, step=None, return_x=False,
-            engine=None):
+            engine=None, single=False, solver=None):
     """Check every argument and build the problem (not yet sampled).
+
+    ``solver`` is the fixed-step scheme (:func:`choose_solver`).
+
+    Every engine runs from this one problem: the fixed-step engines from its
+    grid, the python-control engine (:mod:`.reference`) between its
+    breakpoints.
+
+    With ``single=True`` (:func:`mrcontrol.simulate`) the problem is one
+    scenario: a list of roads is a ``TypeError`` and a parameter array of
+    more than one value a ``ValueError``, both pointing to
+    :func:`mrcontrol.simulate_batch`; a parameter array of one value counts
+    as that value.
 
     Returns
     -------
     spec : dict
-        ``graph``, ``engine``, ``grid``, ``sources``, ``params``, ``x0``,
-        ``rows``, ``n``, ``return_x``.
+        ``graph``, ``engine``, ``grid``, ``sources``, ``params`` (every key,
+        defaults merged), ``given_params`` (the keys given, checked),
+        ``breakpoints`` (the sorted times inside the window where a road, an
+        input or a block switches), ``x0``, ``rows``, ``n``, ``return_x``,
+        ``solver`` (a tableau; ``None`` on the python-control engine).
     """
     graph = system_graph(system)
     engine = choose_engine(engine, graph)
+    tableau = choose_solver(solver, engine)
     duration = positive(duration, "duration")
     dt = positive(dt, "dt")
     step = default_step(system, dt) if step is None else positive(step, "step")
@@ -209,16 +248,31 @@ def prepare(system, roads, duration, *, n=None, params=None, inputs=None, x0=Non
     if road_input not in labels:
         raise ValueError(f"road_input: the system has no input {road_input!r}; its inputs are "
                          f"{', '.join(labels) or 'none'}")
-    sources = {road_input: _roads(roads, "roads")}
+    if single and isinstance(roads, (list, tuple)):
+        raise TypeError("road must be one road; use mrcontrol.simulate_batch for several")
+    sources = {road_input: _roads(roads, "road" if single else "roads")}
     for key, value in (inputs or {}).items():
         if key not in labels:
             raise ValueError(f"inputs: the system has no input {key!r}; its inputs are "
                              f"{', '.join(labels)}")
         if key == road_input:
             raise ValueError(f"inputs: {key!r} is the road input; pass it as road")
+        if (single and isinstance(value, (list, tuple))
+                or isinstance(value, np.ndarray) and value.ndim > 0):
+            raise TypeError(f"inputs[{key!r}] must be one number or one road" + (
+                "; use mrcontrol.simulate_batch for one road per scenario" if single
+                else " (or a list of roads, one per scenario)"))
         sources[key] = _roads(value, f"inputs[{key!r}]") if callable(value) or \
             isinstance(value, (list, tuple)) else float(real_array(value, f"inputs[{key!r}]"))
-    values, size = check_params(graph, params)
+    values, size = check_params(graph, params, numbers_only=engine != "python-control")
+    if single:
+        for key in [k for k, v in values.items() if isinstance(v, np.ndarray)]:
+            if values[key].size > 1:
+                raise ValueError(
+                    f"params[{key!r}] holds {values[key].size} values, but simulate runs "
+                    "one scenario; use mrcontrol.simulate_batch for one value per scenario")
+            values[key] = float(values[key][0])
+        size = None
     sizes = {len(s) for s in sources.values() if isinstance(s, list)}
     if size is not None:
         sizes.add(size)
@@ -271,21 +325,23 @@ def prepare(system, roads, duration, *, n=None, params=None, inputs=None, x0=Non
         raise ValueError(f"duration / sample_time = {duration / min(periods):.3g} samples "
                          "cannot be simulated; choose a larger sample_time")
     breaks |= sample_instants(duration, periods)
-    grid = TimeGrid(duration, dt, step, [b for b in breaks if 0 < b < duration])
+    breaks = sorted(b for b in breaks if 0 < b < duration)
+    grid = TimeGrid(duration, dt, step, breaks)
     flags = sample_flags(grid, periods)
     return {"graph": graph, "engine": engine, "grid": grid, "sources": sources,
             "sample_flags": flags,
-            "params": values, "x0": state, "rows": rows, "n": count, "return_x": return_x,
+            "params": values, "given_params": {k: values[k] for k in params or {}},
+            "breakpoints": tuple(breaks), "x0": state, "rows": rows, "n": count,
+            "return_x": return_x,
             "labels": labels,
-            "names": {lab: f"input {lab!r}" for lab in labels}}
+            "names": {lab: f"input {lab!r}" for lab in labels}, "solver": tableau}
 
 
 # The JAX engine runs its chunks concurrently, one per core: XLA on a CPU
-# spreads one loop of a thousand scenarios poorly over cores (two chunks on
-# two threads ran 2-2.7 times faster than one after the other on the 2-core
-# development machine; MRCONTROL_JAX_WORKERS=1 runs them in turn), and a
-# compiled call releases the GIL. A batch is split so that every worker has a chunk,
-# but no chunk is smaller than this (a chunk's loop has a fixed cost per step).
+# spreads one loop of a thousand scenarios poorly over cores, and a compiled
+# call releases the GIL (MRCONTROL_JAX_WORKERS=1 runs the chunks in turn). A
+# batch is split so that every worker has a chunk, but no chunk is smaller than
+# this (a chunk's loop has a fixed cost per step).
 _PARALLEL_MIN = 64
 
 
@@ -304,7 +360,8 @@ def _chunk_plan(spec):
     grid = spec["grid"]
     per_scenario = any(isinstance(s, list) for s in spec["sources"].values())
     jax = spec["engine"] == "jax"
-    return _chunks(spec["n"], per_scenario, 3 * grid.steps.size + grid.time.size,
+    nodes = len(spec["solver"].nodes) if spec["solver"] is not None else 3
+    return _chunks(spec["n"], per_scenario, nodes * grid.steps.size + grid.time.size,
                    config.defaults["engine.jax_chunk"] if jax else None,
                    config.jax_workers() if jax else 1)
 
@@ -316,7 +373,7 @@ def problems(spec):
     compiled engine sees one shape.
     """
     grid, labels = spec["grid"], spec["labels"]
-    stage_times = grid.stage_times()
+    stage_times = grid.stage_times(spec["solver"].nodes)
     chunks, size = _chunk_plan(spec)
     for start, stop in chunks:
         pad = size - (stop - start)
@@ -344,7 +401,7 @@ def problems(spec):
             graph=spec["graph"], grid=grid, x0=x0,
             params={k: part(v) for k, v in spec["params"].items()}, stage_inputs=stage,
             sample_inputs=sample, rows=spec["rows"], return_x=spec["return_x"],
-            sample_flags=spec["sample_flags"])
+            sample_flags=spec["sample_flags"], solver=spec["solver"])
 
 
 def _stack_inputs(columns, shape):

@@ -39,8 +39,8 @@ from .membership import Trapezoidal
 __all__ = ["compile_fast_paths", "centroid_table"]
 
 # points per chunk of the batch path, which bounds its temporaries (the paper's
-# system: 25 rule strengths, 13 MB at this size); larger chunks cost fewer calls
-# (measured 110 ns per point at 10,000 points in one chunk, 196 in chunks of 2,048)
+# system: 25 rule strengths, 13 MB at this size); larger chunks cost fewer calls,
+# and small ones cost up to twice the time per point
 _CHUNK = 65536
 
 

@@ -56,6 +56,7 @@ __all__ = [
     "closed_loop",
     "controller_kind",
     "mr_quarter_car",
+    "closed_loops",
 ]
 
 
@@ -426,6 +427,7 @@ def mr_quarter_car(damper=None, driver=None, car=None, name="mr_car", *, tyre="l
     ``simulate(mr_quarter_car(), step(0.1, 0.5), 4.0, inputs={"i_cmd": 1.0})``
     runs the passive car with the damper held at 1 A.
     """
+    plant = quarter_car(car, tyre=tyre)             # checks car first
     damper = ChoiPolynomialDamper() if damper is None else damper
     if not isinstance(damper, control.InputOutputSystem):
         model = as_damper_model(damper, "damper")
@@ -441,7 +443,6 @@ def mr_quarter_car(damper=None, driver=None, car=None, name="mr_car", *, tyre="l
         missing += [s for s in outs if s not in block.output_labels]
         if missing:
             raise ValueError(f"{argument}: block {block.name!r} lacks the signals {missing}")
-    plant = quarter_car(car, tyre=tyre)
     outputs = list(plant.output_labels) + ["F_MR", "i"]
     return control.interconnect([plant, driver, damper], inputs=["x_r", "i_cmd"],
                                 outputs=outputs, name=name)

@@ -89,8 +89,8 @@ def sensor_noise(signal, rms, bandwidth=100.0, seed=0, *, components=32, name=No
     every engine and at every step size. Its mean square tends to ``rms**2``
     over long windows; over ``T`` seconds it deviates by averages of
     ``cos(W t + phi)`` for the sums and differences ``W`` of the ``2 pi f_k``,
-    each at most ``2 / (|W| T)`` (measured: RMS within 0.6 % over 4 s at
-    100 Hz, 32 components, seeds 0-9).
+    each at most ``2 / (|W| T)`` (about 0.6 % on the RMS over 4 s at
+    100 Hz with 32 components).
 
     Parameters
     ----------
@@ -224,7 +224,7 @@ def sensor_dropout(signal, t_start, duration=math.inf, mode="nan", *,
     """A sensor that drops out on ``[t_start, t_start + duration)``.
 
     ``mode="nan"``: NaN during the dropout (a dead sensor; the controller
-    downstream needs :func:`mrcontrol.failsafe.failsafe`). ``mode="hold"``:
+    downstream needs :func:`mrcontrol.failsafe`). ``mode="hold"``:
     the last healthy value (a frozen sensor): a state ``held`` tracks the
     input, ``held' = (u - held) / hold_time_constant``, while healthy and is
     frozen (``held' = 0``) during the dropout; the output is ``u`` while

@@ -9,6 +9,12 @@ car::
 which is negative when the controlled car is better (smaller RMS), as the
 paper prints it. The paper's four metrics are
 :data:`mrcontrol.paper.PAPER_METRICS`.
+
+:func:`rms_reduction` and :func:`peak_reduction` are the reductions over
+time themselves, written for any array namespace with numpy's API (numpy
+or ``jax.numpy``): :func:`rms` and :func:`peak` apply them to a response's
+samples, and :func:`mrcontrol.analysis.metric_gradient` to the traced
+samples of a JAX simulation (through the metric registry).
 """
 
 from __future__ import annotations
@@ -22,70 +28,14 @@ import numpy as np
 from ..blocks.checks import real, real_array
 
 __all__ = [
-    "COMPARISON_METRICS",
-    "response_metrics",
     "rms",
     "peak",
+    "rms_reduction",
+    "peak_reduction",
     "signal",
     "improvement_percent",
     "PerformanceTable",
 ]
-
-#: Metrics of :func:`mrcontrol.compare`: key -> (signal, statistic, row label).
-COMPARISON_METRICS = {
-    "seat_acceleration": ("a_p", "rms", "seat acceleration RMS (m/s^2)"),
-    "sprung_acceleration": ("a_s", "rms", "sprung acceleration RMS (m/s^2)"),
-    "seat_displacement": ("x_p", "rms", "seat displacement RMS (m)"),
-    "seat_travel": ("seat_travel", "rms", "seat travel RMS (m)"),
-    "suspension_travel": ("suspension_travel", "rms", "suspension travel RMS (m)"),
-    "tyre_force": ("tyre_force", "rms", "dynamic tyre force RMS (N)"),
-    "seat_acceleration_peak": ("a_p", "peak", "seat acceleration peak (m/s^2)"),
-    "suspension_travel_peak": ("suspension_travel", "peak", "suspension travel peak (m)"),
-}
-
-
-def response_metrics(response, metrics=None):
-    """Evaluate metrics of a response.
-
-    Parameters
-    ----------
-    response : control.TimeResponseData
-        A response of a mrcontrol plant or closed loop.
-    metrics : dict, optional
-        ``{key: (signal, statistic, label)}`` with statistic ``"rms"`` or
-        ``"peak"``; :data:`COMPARISON_METRICS` by default.
-
-    Returns
-    -------
-    dict
-        Metric values by key.
-
-    Raises
-    ------
-    ValueError
-        If a statistic is unknown or a signal is missing from the response.
-    """
-    if not isinstance(response, control.TimeResponseData):
-        raise TypeError("response must be a control.TimeResponseData, got "
-                        f"{type(response).__name__}")
-    metrics = COMPARISON_METRICS if metrics is None else metrics
-    if not isinstance(metrics, dict):
-        raise TypeError("metrics must be a dict {key: (signal, 'rms' | 'peak', label)}, got "
-                        f"{type(metrics).__name__}")
-    statistics = {"rms": rms, "peak": peak}
-    values = {}
-    for key, spec in metrics.items():
-        if not isinstance(spec, (tuple, list)) or len(spec) < 2 or \
-                not all(isinstance(v, str) for v in spec[:2]):
-            raise TypeError(f"metrics[{key!r}] must be (signal, 'rms' | 'peak'[, label]), "
-                            f"got {spec!r}")
-        name, statistic = spec[:2]
-        if statistic not in statistics:
-            raise ValueError(
-                f"metric {key!r}: unknown statistic {statistic!r}; use 'rms' or 'peak'")
-        values[key] = statistics[statistic](response, name)
-    return values
-
 
 def signal(data, name=None):
     """Return the time vector and the samples of one signal.
@@ -187,18 +137,119 @@ def _window(time, values, t_range):
     return time[keep], values[..., keep]
 
 
+def _namespace(values):
+    """The array namespace of ``values``: numpy for numpy data, else the array's own."""
+    if isinstance(values, (np.ndarray, np.generic, float, int, list, tuple)):
+        return np
+    namespace = getattr(values, "__array_namespace__", None)
+    return np if namespace is None else namespace()
+
+
+def _uniform(time, count):
+    """``None`` for uniform sampling (or plain samples), else the sample times."""
+    if time is None or count < 3:
+        return None
+    steps = np.diff(time)
+    return None if np.allclose(steps, steps[0], rtol=1e-9, atol=0) else time
+
+
+def _mean(xp, time, values):
+    """Time average over the last axis: the sample mean, or trapezoidal over ``time``."""
+    if time is None:
+        return xp.mean(values, axis=-1)
+    return xp.trapezoid(values, time, axis=-1) / (time[-1] - time[0])
+
+
 def _time_mean(time, values):
     """Time average of samples over the last axis (private helper of the measures).
 
     The mean of the samples for uniform sampling (or plain samples, ``time``
     ``None``), as in the paper; the trapezoidal time average otherwise.
     """
-    if time is None or values.shape[-1] < 3:
-        return np.mean(values, axis=-1)
-    steps = np.diff(time)
-    if np.allclose(steps, steps[0], rtol=1e-9, atol=0):
-        return np.mean(values, axis=-1)
-    return np.trapezoid(values, time, axis=-1) / (time[-1] - time[0])
+    return _mean(np, _uniform(time, values.shape[-1]), values)
+
+
+def _samples(values, time):
+    """``(xp, values, time)`` with numpy data checked; traced (JAX) arrays as given."""
+    xp = _namespace(values)
+    if xp is not np:
+        return xp, values, time
+    values = real_array(values, "values")
+    if values.ndim == 0 or values.shape[-1] == 0:
+        raise ValueError("values must hold samples along its last axis (time), got "
+                         f"shape {values.shape}")
+    if time is not None:
+        time = real_array(time, "time")
+        if time.shape != values.shape[-1:] or (time.size > 1 and np.any(np.diff(time) <= 0)):
+            raise ValueError(f"time must be {values.shape[-1]} increasing sample times, one "
+                             f"per sample of values, got shape {time.shape}")
+        time = _uniform(time, time.size)
+    return xp, values, time
+
+
+def _rms(xp, values, time):
+    # Scaled by the peak, so that squares of large samples cannot overflow.
+    scale = xp.max(xp.abs(values), axis=-1, keepdims=True)
+    unit = xp.where(scale > 0, scale, 1.0)
+    return scale[..., 0] * xp.sqrt(_mean(xp, time, (values / unit) ** 2))
+
+
+def _peak(xp, values):
+    return xp.max(xp.abs(values), axis=-1)
+
+
+def rms_reduction(values, time=None):
+    """RMS over the last axis of samples of any array namespace (numpy, ``jax.numpy``).
+
+    Parameters
+    ----------
+    values : array
+        Samples, time along the last axis.
+    time : array, optional
+        Sample times: for non-uniform sampling the RMS is the trapezoidal
+        time average; for uniform sampling, or ``None`` (default), the RMS
+        of the samples, as :func:`rms` computes it.
+
+    Returns
+    -------
+    array
+        One value per row of ``values`` (0-d for 1-d samples), of the
+        namespace of ``values``; traceable and differentiable by JAX.
+
+    Raises
+    ------
+    ValueError
+        For numpy data: non-finite samples, no sample, or ``time`` not one
+        increasing time per sample (traced arrays are not checked).
+    TypeError
+        If the samples are not real numbers.
+    """
+    return _rms(*_samples(values, time))
+
+
+def peak_reduction(values, time=None):
+    """Largest absolute value over the last axis, for any array namespace.
+
+    Parameters
+    ----------
+    values : array
+        Samples, time along the last axis.
+    time : array, optional
+        Unused (the peak does not depend on the sampling); accepted so that
+        every reduction of the metric registry has one signature.
+
+    Returns
+    -------
+    array
+        One value per row of ``values``, of the namespace of ``values``.
+
+    Raises
+    ------
+    ValueError, TypeError
+        As :func:`rms_reduction`.
+    """
+    xp, values, _ = _samples(values, time)
+    return _peak(xp, values)
 
 
 def rms(data, name=None, *, t_range=None):
@@ -234,10 +285,7 @@ def rms(data, name=None, *, t_range=None):
     3.535534
     """
     time, values = _window(*signal(data, name), t_range)
-    # Scaled by the peak, so that squares of large samples cannot overflow.
-    scale = np.max(np.abs(values), axis=-1, keepdims=True)
-    unit = np.where(scale > 0, scale, 1.0)
-    return _per_trace(scale[..., 0] * np.sqrt(_time_mean(time, (values / unit) ** 2)))
+    return _per_trace(_rms(np, values, _uniform(time, values.shape[-1])))
 
 
 def peak(data, name=None, *, t_range=None):
@@ -263,7 +311,7 @@ def peak(data, name=None, *, t_range=None):
         As :func:`rms`.
     """
     _, values = _window(*signal(data, name), t_range)
-    return _per_trace(np.max(np.abs(values), axis=-1))
+    return _per_trace(_peak(np, values))
 
 
 def improvement_percent(value, baseline):

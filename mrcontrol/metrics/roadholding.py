@@ -4,9 +4,14 @@ The plant's ``tyre_force`` is the *dynamic* tyre force ``k_t (x_r - x_us)``
 (positive in compression) about the static load ``(m_p + m_s + m_us) g``;
 the tyre leaves the road where the total load ``static_load + tyre_force``
 would be negative, i.e. where ``tyre_force <= -static_load``. Suspension
-travel and damper force peaks are :func:`mrcontrol.rms` and
-:func:`mrcontrol.peak` of ``suspension_travel`` and ``F_MR`` (registered as
-``"travel_rms"``, ``"travel_peak"`` and ``"force_peak"``).
+travel and damper force are measured by name with the registry's
+``"rms:suspension_travel"``, ``"peak:suspension_travel"`` and ``"peak:F_MR"``.
+
+The static load comes from the plant's declared parameters, by name: the
+masses ``plant_m_p``, ``plant_m_s`` and ``plant_m_us`` of a python-control
+parameter dict (``params=``), else of the response itself (``response.params``,
+the parameters it was simulated with: a batch over masses gets one load per
+trace), over those of ``car`` (the paper's by default).
 
 All measures accept a single response (they return a float) or a
 multi-trace one (one value per trace).
@@ -16,57 +21,90 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..blocks.checks import positive
-from ..model.params import QuarterCarParams
+from ..blocks.checks import positive, real_array
+from ..model.params import GRAVITY, QuarterCarParams
 from .basic import _per_trace, _time_mean, _window, rms, signal
 
 __all__ = ["static_tyre_load", "tyre_load_ratio", "tyre_off_ground_time", "damper_power"]
 
 
-def static_tyre_load(params=None, static_load=None):
+#: The plant's declared mass parameters that carry the static tyre load.
+_MASSES = ("plant_m_p", "plant_m_s", "plant_m_us")
+
+
+def static_tyre_load(car=None, static_load=None, *, params=None):
     """Static tyre load (N) of a car, or a given value checked.
 
     Parameters
     ----------
-    params : QuarterCarParams, optional
+    car : QuarterCarParams, optional
         The car; the paper's by default. Its load is ``(m_p + m_s + m_us) g``.
     static_load : float, optional
-        The load itself (N), > 0; overrides ``params`` (give one, not both).
+        The load itself (N), > 0; overrides ``car`` and ``params`` (give one).
+    params : dict, optional
+        python-control parameters (e.g. ``loop.params`` or a response's
+        ``params``): the plant masses ``plant_m_p``, ``plant_m_s`` and
+        ``plant_m_us`` found there replace those of ``car``; an array of
+        masses gives one load per scenario.
 
     Returns
     -------
-    float
-        The static load (N).
+    float or numpy.ndarray
+        The static load (N), one per scenario for array-valued masses.
 
     Raises
     ------
     ValueError
-        If both are given or ``static_load`` is not > 0.
+        If ``static_load`` is given with ``car`` or ``params``, or a load or
+        mass is not > 0.
     TypeError
-        If ``params`` is not a :class:`mrcontrol.QuarterCarParams`.
+        If ``car`` is not a :class:`mrcontrol.QuarterCarParams` or ``params``
+        not a dict.
     """
     if static_load is not None:
-        if params is not None:
-            raise ValueError("give params or static_load, not both")
+        if car is not None or params is not None:
+            raise ValueError("give car (or params) or static_load, not both")
         return positive(static_load, "static_load")
-    if params is None:
-        params = QuarterCarParams()
-    if not isinstance(params, QuarterCarParams):
-        raise TypeError(f"params must be a QuarterCarParams, got {type(params).__name__}")
-    return float(params.static_load)
+    if car is None:
+        car = QuarterCarParams()
+    if not isinstance(car, QuarterCarParams):
+        raise TypeError(f"car must be a QuarterCarParams, got {type(car).__name__}")
+    if params is not None and not isinstance(params, dict):
+        raise TypeError(f"params must be a dict of python-control parameters, got "
+                        f"{type(params).__name__}")
+    masses = {k: real_array(params[k], f"params[{k!r}]", low=0.0, low_open=True)
+              for k in _MASSES if params and k in params}
+    if not masses:
+        return float(car.static_load)
+    total = sum(masses.get(k, getattr(car, k[len("plant_"):])) for k in _MASSES)
+    load = np.round(np.asarray(total, dtype=float) * GRAVITY, 9)
+    return float(load) if load.ndim == 0 else load
 
 
-def tyre_load_ratio(data, *, params=None, static_load=None, name="tyre_force", t_range=None):
+def _load(data, car, params, static_load):
+    """The static load of ``data``: given, from ``params``, or from the response's own."""
+    if static_load is None and params is None:
+        params = getattr(data, "params", None) or None
+        if params is not None and not isinstance(params, dict):
+            params = None
+    return static_tyre_load(car, static_load, params=params)
+
+
+def tyre_load_ratio(data, *, car=None, params=None, static_load=None, name="tyre_force",
+                    t_range=None):
     """RMS of the dynamic tyre load relative to the static load.
 
     Parameters
     ----------
     data : control.TimeResponseData
         A response with the dynamic tyre force (single or multi-trace).
-    params : QuarterCarParams, optional
+    car : QuarterCarParams, optional
         Car whose static load is used; the paper's by default.
+    params : dict, optional
+        python-control parameters whose plant masses replace the car's
+        (:func:`static_tyre_load`); by default those the response records.
     static_load : float, optional
-        Static load (N), instead of ``params``.
+        Static load (N), instead of ``car`` and ``params``.
     name : str, optional
         Signal of the dynamic tyre force (N), default ``"tyre_force"``.
     t_range : (float, float), optional
@@ -82,11 +120,11 @@ def tyre_load_ratio(data, *, params=None, static_load=None, name="tyre_force", t
     ValueError
         If the signal is missing, or as :func:`static_tyre_load`.
     """
-    load = static_tyre_load(params, static_load)
+    load = _load(data, car, params, static_load)
     return _per_trace(np.asarray(rms(data, name, t_range=t_range)) / load)
 
 
-def tyre_off_ground_time(data, *, params=None, static_load=None, name="tyre_force"):
+def tyre_off_ground_time(data, *, car=None, params=None, static_load=None, name="tyre_force"):
     """Time (s) during which the tyre is off the ground.
 
     The tyre is off the ground where ``tyre_force <= -static_load``. The
@@ -100,10 +138,13 @@ def tyre_off_ground_time(data, *, params=None, static_load=None, name="tyre_forc
     ----------
     data : control.TimeResponseData
         A response with the dynamic tyre force (single or multi-trace).
-    params : QuarterCarParams, optional
+    car : QuarterCarParams, optional
         Car whose static load is used; the paper's by default.
+    params : dict, optional
+        python-control parameters whose plant masses replace the car's
+        (:func:`static_tyre_load`); by default those the response records.
     static_load : float, optional
-        Static load (N), instead of ``params``.
+        Static load (N), instead of ``car`` and ``params``.
     name : str, optional
         Signal of the dynamic tyre force (N), default ``"tyre_force"``.
 
@@ -127,11 +168,12 @@ def tyre_off_ground_time(data, *, params=None, static_load=None, name="tyre_forc
     >>> tyre_off_ground_time(resp, static_load=1000.0)
     1.0
     """
-    load = static_tyre_load(params, static_load)
+    load = _load(data, car, params, static_load)
     time, values = signal(data, name)
     if time is None:
         raise ValueError("data must be a time response for tyre_off_ground_time, not plain "
                          "samples")
+    load = np.asarray(load)[..., np.newaxis] if np.ndim(load) else load    # per trace
     lift = -(values + load)             # >= 0 where the tyre is off the ground
     start, end = lift[..., :-1], lift[..., 1:]
     steps = np.diff(time)

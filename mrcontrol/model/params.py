@@ -81,13 +81,16 @@ class QuarterCarParams:
             object.__setattr__(self, field.name, value)
 
     @classmethod
-    def coerce(cls, params):
+    def coerce(cls, car, argument="car"):
         """A :class:`QuarterCarParams` from ``None`` (the paper's), itself or a dict.
 
         Parameters
         ----------
-        params : QuarterCarParams, dict or None
+        car : QuarterCarParams, dict or None
             Parameters, a dict of fields, or ``None`` for the defaults.
+        argument : str, optional
+            The caller's argument name, for error messages; ``"car"`` by
+            default.
 
         Returns
         -------
@@ -96,22 +99,24 @@ class QuarterCarParams:
         Raises
         ------
         TypeError
-            If ``params`` is of another type.
+            If ``car`` is of another type.
+        ValueError
+            If a dict names an unknown field.
         """
-        if params is None:
+        if car is None:
             return cls()
-        if isinstance(params, cls):
-            return params
-        if isinstance(params, dict):
-            unknown = sorted(set(params) - {f.name for f in dataclasses.fields(cls)})
+        if isinstance(car, cls):
+            return car
+        if isinstance(car, dict):
+            unknown = sorted(set(car) - {f.name for f in dataclasses.fields(cls)})
             if unknown:
                 raise ValueError(
-                    f"params: unknown QuarterCarParams field(s) {unknown}; valid fields are "
+                    f"{argument}: unknown QuarterCarParams field(s) {unknown}; valid fields are "
                     f"{', '.join(f.name for f in dataclasses.fields(cls))}")
-            return cls(**params)
+            return cls(**car)
         raise TypeError(
-            "params must be a QuarterCarParams, a dict of its fields or None, "
-            f"got {type(params).__name__}")
+            f"{argument} must be a QuarterCarParams, a dict of its fields or None, "
+            f"got {type(car).__name__}")
 
     @property
     def total_mass(self):

@@ -67,7 +67,7 @@ def _state_like(value, name, rows, what):
     return value
 
 
-def _checked(x, u, params, tyre):
+def _checked(x, u, car, tyre):
     """The arguments of :func:`plant_dynamics` and :func:`plant_outputs`, checked.
 
     Returns ``(x, u, values, unilateral, numpy)``; ``numpy`` is false for JAX
@@ -76,28 +76,28 @@ def _checked(x, u, params, tyre):
     unilateral = choice(tyre, "tyre", TYRE_MODELS) == "unilateral"
     x = _state_like(x, "x", len(STATE_NAMES), ", ".join(STATE_NAMES))
     u = _state_like(u, "u", len(INPUT_NAMES), ", ".join(INPUT_NAMES))
-    if isinstance(params, QuarterCarParams):
-        values = params.as_dict()
+    if isinstance(car, QuarterCarParams):
+        values = car.as_dict()
     else:
-        if not isinstance(params, Mapping):
-            raise TypeError("params must be a QuarterCarParams or a mapping of its fields "
-                            f"({', '.join(_FIELDS)}), got {type(params).__name__}")
-        unknown = sorted(map(repr, set(params) - set(_FIELDS)))
-        missing = [f for f in _FIELDS if f not in params]
+        if not isinstance(car, Mapping):
+            raise TypeError("car must be a QuarterCarParams or a mapping of its fields "
+                            f"({', '.join(_FIELDS)}), got {type(car).__name__}")
+        unknown = sorted(map(repr, set(car) - set(_FIELDS)))
+        missing = [f for f in _FIELDS if f not in car]
         if unknown or missing:
-            raise ValueError(f"params must map every QuarterCarParams field "
+            raise ValueError(f"car must map every QuarterCarParams field "
                              f"({', '.join(_FIELDS)}) to a number or an array; unknown "
                              f"{', '.join(unknown) or 'none'}, missing "
                              f"{', '.join(missing) or 'none'}")
-        values = {f: params[f] if _foreign(params[f]) else
-                  real_array(params[f], f"params[{f!r}]", **PARAM_RANGES[f]) for f in _FIELDS}
+        values = {f: car[f] if _foreign(car[f]) else
+                  real_array(car[f], f"car[{f!r}]", **PARAM_RANGES[f]) for f in _FIELDS}
     numpy = not any(map(_foreign, (x, u, *values.values())))
     try:
         np.broadcast_shapes(x.shape[1:], u.shape[1:], *(np.shape(v) for v in values.values()))
     except ValueError:
         raise ValueError(
-            f"x, u and params must have batch shapes that broadcast, got x {tuple(x.shape)}, u "
-            f"{tuple(u.shape)} and params {sorted({tuple(np.shape(v)) for v in values.values()})}"
+            f"x, u and car must have batch shapes that broadcast, got x {tuple(x.shape)}, u "
+            f"{tuple(u.shape)} and car {sorted({tuple(np.shape(v)) for v in values.values()})}"
         ) from None
     return x, u, values, unilateral, numpy
 
@@ -105,7 +105,7 @@ def _checked(x, u, params, tyre):
 def _finite(out, function):
     """``out`` if every value is finite; else the arguments overflowed (numpy only)."""
     if not np.all(np.isfinite(out)):
-        raise ValueError(f"{function}: x, u and params give non-finite values (an overflow); "
+        raise ValueError(f"{function}: x, u and car give non-finite values (an overflow); "
                          "they must be of the magnitude of a car's states, road and "
                          "parameters")
     return out
@@ -133,7 +133,7 @@ def _accelerations(x, u, p, unilateral):
     return a_p, a_s, a_us, tyre
 
 
-def plant_dynamics(x, u, params, *, tyre="linear"):
+def plant_dynamics(x, u, car, *, tyre="linear"):
     """State derivative of the quarter car (paper eqs. 5-7).
 
     Written once for any array namespace (numpy, JAX) and broadcasting over
@@ -146,7 +146,7 @@ def plant_dynamics(x, u, params, *, tyre="linear"):
     u : array_like, shape (2,) or (2, N)
         Inputs ``x_r`` (m) and ``F_MR`` (N). A 1-D input broadcasts over a
         batch of states.
-    params : QuarterCarParams or mapping
+    car : QuarterCarParams or mapping
         Plant parameters, or a mapping of every one of its field names to a
         number or an array of shape ``(N,)`` (one value per batch column).
     tyre : {"linear", "unilateral"}, optional
@@ -161,19 +161,19 @@ def plant_dynamics(x, u, params, *, tyre="linear"):
     ------
     ValueError
         If ``x`` or ``u`` has another shape or a non-finite value, the batch
-        shapes do not broadcast, ``params`` lacks a field or has an unknown
+        shapes do not broadcast, ``car`` lacks a field or has an unknown
         one or a value out of its range, ``tyre`` is unknown, or the result
         overflows. JAX arrays are checked for their shapes only.
     TypeError
-        If ``x``, ``u`` or a parameter is not real, or ``params`` is neither
+        If ``x``, ``u`` or a parameter is not real, or ``car`` is neither
         a QuarterCarParams nor a mapping.
     """
-    return _checked_call(_dynamics, "plant_dynamics", x, u, params, tyre)
+    return _checked_call(_dynamics, "plant_dynamics", x, u, car, tyre)
 
 
-def _checked_call(function, label, x, u, params, tyre):
+def _checked_call(function, label, x, u, car, tyre):
     """``function(x, u, p, unilateral)`` stacked, after the checks; finite on numpy."""
-    x, u, p, unilateral, numpy = _checked(x, u, params, tyre)
+    x, u, p, unilateral, numpy = _checked(x, u, car, tyre)
     if not numpy:
         return stack_rows(function(x, u, p, unilateral))
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
@@ -186,7 +186,7 @@ def _dynamics(x, u, p, unilateral):
     return x[3], x[4], x[5], a_p, a_s, a_us
 
 
-def plant_outputs(x, u, params, *, tyre="linear"):
+def plant_outputs(x, u, car, *, tyre="linear"):
     """Named outputs of the quarter car, in the order of :data:`OUTPUT_NAMES`.
 
     Parameters
@@ -195,7 +195,7 @@ def plant_outputs(x, u, params, *, tyre="linear"):
         States ``x_p, x_s, x_us, v_p, v_s, v_us``.
     u : array_like, shape (2,) or (2, N)
         Inputs ``x_r`` and ``F_MR``.
-    params : QuarterCarParams or mapping
+    car : QuarterCarParams or mapping
         Plant parameters (see :func:`plant_dynamics`).
     tyre : {"linear", "unilateral"}, optional
         Tyre contact model (see :func:`quarter_car`).
@@ -214,7 +214,7 @@ def plant_outputs(x, u, params, *, tyre="linear"):
     ValueError, TypeError
         As :func:`plant_dynamics`.
     """
-    return _checked_call(_outputs, "plant_outputs", x, u, params, tyre)
+    return _checked_call(_outputs, "plant_outputs", x, u, car, tyre)
 
 
 def _outputs(x, u, p, unilateral):
@@ -225,12 +225,12 @@ def _outputs(x, u, p, unilateral):
             v_s - v_us, a_s - a_us, x_s - x_us, x_p - x_s, tyre_force)
 
 
-def quarter_car(params=None, name="plant", *, tyre="linear"):
+def quarter_car(car=None, name="plant", *, tyre="linear"):
     """Quarter car with passenger seat as a :class:`control.NonlinearIOSystem`.
 
     Parameters
     ----------
-    params : QuarterCarParams or dict, optional
+    car : QuarterCarParams or dict, optional
         Plant parameters; the paper's values by default.
     name : str, optional
         System name, ``"plant"`` by default. It also prefixes the block's
@@ -270,7 +270,7 @@ def quarter_car(params=None, name="plant", *, tyre="linear"):
     >>> car.params['plant_k_t']
     180000.0
     """
-    p = QuarterCarParams.coerce(params)
+    p = QuarterCarParams.coerce(car, "car")
     if not isinstance(name, str) or not name:
         raise TypeError(f"name must be a non-empty string, got {name!r}")
     choice(tyre, "tyre", TYRE_MODELS)
@@ -285,13 +285,13 @@ def quarter_car(params=None, name="plant", *, tyre="linear"):
 
     return make_block(
         updfcn, outfcn, inputs=INPUT_NAMES, states=STATE_NAMES, outputs=OUTPUT_NAMES,
-        name=name, params=keys.defaults, feedthrough=_FEEDTHROUGH,
-        param_ranges=keys.ranges(PARAM_RANGES),
+        name=name, params=keys, feedthrough=_FEEDTHROUGH,
+        param_ranges=PARAM_RANGES,
         rebuild=lambda new: quarter_car(p, new, tyre=tyre), key=("quarter_car", tyre),
         rows=True, derivative_outputs=("v_p", "v_s", "v_us", "a_p", "a_s", "a_us"))
 
 
-def passive_statespace(params=None, name="plant"):
+def passive_statespace(car=None, name="plant"):
     """Linear state-space model of the quarter car, built analytically.
 
     With ``F_MR`` as an input the model is exact: the plant itself is
@@ -300,7 +300,7 @@ def passive_statespace(params=None, name="plant"):
 
     Parameters
     ----------
-    params : QuarterCarParams or dict, optional
+    car : QuarterCarParams or dict, optional
         Plant parameters; the paper's values by default.
     name : str, optional
         System name.
@@ -323,7 +323,7 @@ def passive_statespace(params=None, name="plant"):
     >>> sys.nstates, sys.ninputs, sys.noutputs
     (6, 2, 14)
     """
-    p = QuarterCarParams.coerce(params)
+    p = QuarterCarParams.coerce(car, "car")
     name = block_name(name)
     mass = np.diag([p.m_p, p.m_s, p.m_us])
     stiffness = np.array([

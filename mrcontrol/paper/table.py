@@ -5,29 +5,34 @@ from __future__ import annotations
 import control
 
 from ..engine.simulation import simulate
-from ..metrics.basic import PerformanceTable, improvement_percent, rms
+from ..metrics.basic import PerformanceTable, improvement_percent
+from ..metrics.registry import evaluate_metrics
 from ..model.plant import quarter_car
 from .scenario import PAPER_DT, PAPER_DURATION, paper_closed_loop, paper_step
 
 __all__ = ["PAPER_TABLE3", "PAPER_METRICS", "paper_metrics", "paper_table", "paper_table_json"]
 
-#: Table 3 of the paper as printed (RMS in SI units, improvements in %).
+#: The rows of the paper's Table 3, by metric registry name
+#: (:data:`mrcontrol.metrics.METRICS`): the RMS of the seat acceleration, the
+#: sprung-mass acceleration, the seat displacement and the seat travel.
+PAPER_METRICS = ("rms:a_p", "rms:a_s", "rms:x_p", "rms:seat_travel")
+
+#: Table 3 of the paper as printed (RMS in SI units, improvements in %), by
+#: the metric names of :data:`PAPER_METRICS`.
 PAPER_TABLE3 = {
-    "passive": {"seat_acceleration": 4.0205, "sprung_acceleration": 3.6375,
-                "seat_displacement": 0.0998, "seat_travel": 0.0047},
-    "semi_active": {"seat_acceleration": 2.8609, "sprung_acceleration": 2.6248,
-                    "seat_displacement": 0.0949, "seat_travel": 0.0031},
-    "improvement_percent": {"seat_acceleration": -28.84, "sprung_acceleration": -27.84,
-                            "seat_displacement": -4.91, "seat_travel": -34.04},
+    "passive": {"rms:a_p": 4.0205, "rms:a_s": 3.6375, "rms:x_p": 0.0998,
+                "rms:seat_travel": 0.0047},
+    "semi_active": {"rms:a_p": 2.8609, "rms:a_s": 2.6248, "rms:x_p": 0.0949,
+                    "rms:seat_travel": 0.0031},
+    "improvement_percent": {"rms:a_p": -28.84, "rms:a_s": -27.84, "rms:x_p": -4.91,
+                            "rms:seat_travel": -34.04},
 }
 
-#: The paper's Table 3 metrics: key -> (plant output, row label).
-PAPER_METRICS = {
-    "seat_acceleration": ("a_p", "seat acceleration x_p'' (m/s^2)"),
-    "sprung_acceleration": ("a_s", "sprung acceleration x_s'' (m/s^2)"),
-    "seat_displacement": ("x_p", "seat displacement x_p (m)"),
-    "seat_travel": ("seat_travel", "seat travel x_p - x_s (m)"),
-}
+# The paper's row labels of Table 3, by metric name.
+_ROW_LABELS = dict(zip(PAPER_METRICS, ("seat acceleration x_p'' (m/s^2)",
+                                       "sprung acceleration x_s'' (m/s^2)",
+                                       "seat displacement x_p (m)",
+                                       "seat travel x_p - x_s (m)")))
 
 
 def paper_metrics(response):
@@ -42,7 +47,7 @@ def paper_metrics(response):
     Returns
     -------
     dict
-        Keys of :data:`PAPER_METRICS`, RMS values in SI units.
+        The metric names of :data:`PAPER_METRICS`, RMS values in SI units.
 
     Raises
     ------
@@ -54,10 +59,10 @@ def paper_metrics(response):
     if not isinstance(response, control.TimeResponseData):
         raise TypeError("response must be a control.TimeResponseData, got "
                         f"{type(response).__name__}")
-    return {key: rms(response, output) for key, (output, _) in PAPER_METRICS.items()}
+    return evaluate_metrics(response, list(PAPER_METRICS))
 
 
-def paper_table(semi_active="paper", params=None, responses=None):
+def paper_table(semi_active="paper", car=None, responses=None):
     """Simulate the paper's step and tabulate its Table 3.
 
     Parameters
@@ -66,8 +71,9 @@ def paper_table(semi_active="paper", params=None, responses=None):
         A closed loop with road input ``x_r`` for the "suspension controlled"
         column; ``"paper"`` (default) is :func:`paper_closed_loop`, ``None``
         gives only the passive column.
-    params : QuarterCarParams, optional
-        Plant parameters of the passive car; the paper's by default.
+    car : QuarterCarParams, optional
+        Plant parameters of the passive car (and of the ``"paper"`` closed
+        loop); the paper's by default.
     responses : dict, optional
         Responses to :func:`paper_step` already simulated, by column name
         (``"passive"``, ``"semi_active"``); those given are not simulated
@@ -92,8 +98,8 @@ def paper_table(semi_active="paper", params=None, responses=None):
     if isinstance(semi_active, str):
         if semi_active != "paper":
             raise ValueError(f"semi_active must be a system, 'paper' or None, got {semi_active!r}")
-        semi_active = None if "semi_active" in responses else paper_closed_loop(params=params)
-    systems = {"passive": quarter_car(params), "semi_active": semi_active}
+        semi_active = None if "semi_active" in responses else paper_closed_loop(car=car)
+    systems = {"passive": quarter_car(car), "semi_active": semi_active}
     if semi_active is None and "semi_active" not in responses:
         del systems["semi_active"]
     road = paper_step()
@@ -102,9 +108,8 @@ def paper_table(semi_active="paper", params=None, responses=None):
             responses[name] = simulate(system, road, PAPER_DURATION, dt=PAPER_DT)
     columns = {name: paper_metrics(responses[name])
                for name in ("passive", "semi_active") if name in responses}
-    labels = {key: label for key, (_, label) in PAPER_METRICS.items()}
     return PerformanceTable(
-        columns, baseline="passive", labels=labels,
+        columns, baseline="passive", labels=_ROW_LABELS,
         title="Table 3: RMS on the paper's step (0.1 m at t = 0.5 s, 4 s)")
 
 
@@ -120,7 +125,7 @@ def paper_table_json(table):
     -------
     dict
         ``{"passive": {...}, "semi_active": {...} or None,
-        "improvement_percent": {...} or None}`` with the metric keys of
+        "improvement_percent": {...} or None}`` keyed by the metric names of
         :data:`PAPER_METRICS`.
 
     Raises

@@ -8,7 +8,8 @@ simulations), :mod:`.store` (the output folder) and :mod:`.results`
 (summaries and plots of a study's table).
 """
 
-from . import comparison, comparison_plots, results, run, spec, tuning
+from . import builders, comparison, comparison_plots, results, run, spec, tuning
+from .builders import RoadKind, register_damper_kind, register_road_kind
 from .comparison import *  # noqa: F403
 from .comparison_plots import *  # noqa: F403
 from .results import *  # noqa: F403
@@ -16,5 +17,6 @@ from .run import *  # noqa: F403
 from .spec import *  # noqa: F403
 from .tuning import *  # noqa: F403
 
-__all__ = [*comparison.__all__, *comparison_plots.__all__, *tuning.__all__, *run.__all__, *spec.__all__,
-           *results.__all__]
+__all__ = [*comparison.__all__, *comparison_plots.__all__, *tuning.__all__, *run.__all__,
+           *spec.__all__, *results.__all__, "RoadKind", "register_road_kind",
+           "register_damper_kind"]

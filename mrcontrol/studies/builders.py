@@ -41,6 +41,12 @@ class RoadKind:
         Options that must be given.
     optional : tuple of str
         Options that may be given.
+
+    Raises
+    ------
+    TypeError
+        If ``factory`` is not callable, ``speed`` or ``random`` is not a
+        bool, or ``required`` or ``optional`` is not a tuple of strings.
     """
 
     factory: object
@@ -48,6 +54,18 @@ class RoadKind:
     random: bool
     required: tuple = ()
     optional: tuple = ()
+
+    def __post_init__(self):
+        if not callable(self.factory):
+            raise TypeError(f"factory must be a callable factory(speed, seed, **options), "
+                            f"got {self.factory!r}")
+        for name in ("speed", "random"):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):
+                raise TypeError(f"{name} must be True or False, got {getattr(self, name)!r}")
+        for name in ("required", "optional"):
+            value = getattr(self, name)
+            if not isinstance(value, tuple) or not all(isinstance(v, str) for v in value):
+                raise TypeError(f"{name} must be a tuple of option names, got {value!r}")
 
 
 def _iso(speed, seed, **o):

@@ -1,10 +1,10 @@
 """Side-by-side comparison of controllers: one road, or ISO 8608 classes and speeds.
 
-Metrics are asked for as ``{key: (signal, "rms" | "peak", label)}`` or by the
-names of the metric registry (``"rms:a_p"``, ``"a_w"``, ``"tyre_load_ratio"``;
-see :func:`mrcontrol.evaluate_metric`). Tyre lift-off is never silent: every
-comparison measures the time each controller's tyre spends off the ground
-and warns, naming the controllers, when it is not zero.
+Metrics are asked for by the names of the metric registry (``"rms:a_p"``,
+``"a_w"``, ``"tyre_load_ratio"``; see :func:`mrcontrol.evaluate_metric`).
+Tyre lift-off is never silent: every comparison measures the time each
+controller's tyre spends off the ground and warns, naming the controllers,
+when it is not zero.
 """
 
 from __future__ import annotations
@@ -21,25 +21,15 @@ from ..controllers import CONTROLLERS
 from ..engine.batch import simulate_batch
 from ..engine.simulation import simulate
 from ..loop.closedloop import closed_loops
-from ..metrics.basic import (
-    COMPARISON_METRICS,
-    PerformanceTable,
-    improvement_percent,
-    response_metrics,
-)
+from ..metrics.basic import PerformanceTable, improvement_percent
 from ..metrics.registry import evaluate_metric, get_metric
-from ..metrics.roadholding import tyre_load_ratio, tyre_off_ground_time
+from ..metrics.roadholding import static_tyre_load, tyre_load_ratio, tyre_off_ground_time
 from ..model.params import QuarterCarParams
 from ..roads.iso8608 import iso8608_road
 from ..roads.profiles import check_road
 from .comparison_plots import plot_comparison, plot_improvements
 
-__all__ = ["Comparison", "compare",
-           "compare_on_roads", "ROAD_METRICS"]
-
-#: Metrics of :func:`compare_on_roads` by default: comfort (ISO 2631-1 ``a_w``
-#: and VDV of the seat) and road holding.
-ROAD_METRICS = ("a_w", "vdv", "tyre_load_ratio", "tyre_off_ground_time")
+__all__ = ["Comparison", "compare", "compare_on_roads"]
 
 #: Registered metrics that depend on the car's static load.
 _LOAD_METRICS = {"tyre_load_ratio": tyre_load_ratio,
@@ -124,7 +114,7 @@ class Comparison:
         return plot_comparison(self, signals, **kwargs)
 
     def plot_improvements(self, metrics=None, ax=None):
-        """Bar chart of each controller's change against the baseline: :func:`plot_improvements`."""
+        """Bar chart of each controller's change from the baseline: :func:`plot_improvements`."""
         return plot_improvements(self, metrics, ax)
 
     def improvement(self, name):
@@ -150,52 +140,53 @@ class Comparison:
 
 
 def _static_load(car, params):
-    """The static tyre load of ``car`` with the mass overrides of ``params``."""
-    car = QuarterCarParams.coerce(car)
-    masses = {key[len("plant_"):]: value for key, value in (params or {}).items()
-              if key in ("plant_m_p", "plant_m_s", "plant_m_us")}
-    for key, value in masses.items():
-        if np.ndim(value):
-            raise ValueError(f"plant_{key}: a comparison takes one mass for every scenario, "
-                             f"got {value!r}")
-    return car.replace(**masses).static_load if masses else car.static_load
+    """The static tyre load of ``car`` with the declared plant masses of ``params``."""
+    load = static_tyre_load(QuarterCarParams.coerce(car), params=params)
+    if np.ndim(load):
+        masses = {k: v for k, v in params.items() if np.ndim(v) and k.startswith("plant_m")}
+        raise ValueError(f"params: a comparison takes one mass for every scenario, got "
+                         f"{masses!r}")
+    return load
 
 
 def _metric_specs(metrics):
-    """``[(key, label, (kind, spec))]`` from a dict or registry names (private)."""
-    if metrics is None:
-        specs = _metric_specs(COMPARISON_METRICS)
-        return [*specs, *_metric_specs(["tyre_off_ground_time"])]
-    if isinstance(metrics, dict):
-        items = list(metrics.items())
-    else:
-        names = [metrics] if isinstance(metrics, str) else list(metrics)
-        items = [(name, name) for name in names]
-    if not items:
+    """``[(name, label)]`` of registry names, checked (private)."""
+    names = [metrics] if isinstance(metrics, str) else metrics
+    if not isinstance(names, (list, tuple)) or not all(isinstance(n, str) for n in names):
+        raise TypeError("metrics must be a registry metric name or a sequence of them, e.g. "
+                        f"['rms:a_p', 'a_w'], got {metrics!r}")
+    if not names:
         raise ValueError("metrics must name at least one metric")
     specs = []
-    for key, spec in items:
-        if isinstance(spec, str):
-            metric = get_metric(spec)          # unknown names raise, listing the known ones
-            label = f"{metric.label} ({metric.unit})" if metric.unit else metric.label
-            specs.append((str(key), label, ("name", spec)))
-        else:
-            label = spec[2] if len(spec) > 2 else key
-            specs.append((str(key), label, ("dict", {key: spec})))
+    for name in dict.fromkeys(names):
+        try:
+            metric = get_metric(name)          # unknown names raise, listing the known ones
+        except ValueError as error:
+            raise ValueError(f"metrics: {str(error).removeprefix('name: ')}") from None
+        specs.append((name, f"{metric.label} ({metric.unit})" if metric.unit else metric.label))
     return specs
 
 
+def _check_signals(specs, systems):
+    """Raise, naming the system and the signal, if a metric reads a signal a system lacks."""
+    for name, _ in specs:
+        for label, system in systems.items():
+            available = [*system.output_labels, *system.state_labels, *system.input_labels]
+            missing = [s for s in get_metric(name).signals if s not in available]
+            if missing:
+                raise ValueError(f"metrics: {name!r} reads {missing[0]!r}, which the system "
+                                 f"of {label!r} lacks; its outputs are "
+                                 f"{', '.join(system.output_labels)}")
+
+
 def _evaluate(response, specs, load):
-    """``{key: value}`` of every metric of ``specs`` on a (batch) response."""
-    default = QuarterCarParams().static_load
+    """``{name: value}`` of every metric of ``specs`` on a (batch) response."""
     values = {}
-    for key, _, (kind, spec) in specs:
-        if kind == "dict":
-            values[key] = response_metrics(response, spec)[key]
-        elif spec in _LOAD_METRICS and load != default:
-            values[key] = _LOAD_METRICS[spec](response, static_load=load)
+    for name, _ in specs:
+        if name in _LOAD_METRICS:          # the load of the car the loops were built with
+            values[name] = _LOAD_METRICS[name](response, static_load=load)
         else:
-            values[key] = evaluate_metric(response, spec)
+            values[name] = evaluate_metric(response, name)
     return values
 
 
@@ -211,7 +202,10 @@ def _warn_lift_off(lifts, loop_options, stacklevel=3):
         + hint, UserWarning, stacklevel=stacklevel)
 
 
-def compare(controllers, road, duration, *, baseline="passive", metrics=None, damper=None,
+def compare(controllers, road, duration, *, baseline="passive",
+            metrics=("rms:a_p", "rms:a_s", "rms:x_p", "rms:seat_travel",
+                     "rms:suspension_travel", "rms:tyre_force", "peak:a_p",
+                     "peak:suspension_travel", "tyre_off_ground_time"), damper=None,
             car=None, params=None, engine=None, dt=1e-3, solve_ivp_kwargs=None,
             **loop_options):
     """Simulate several controllers on the same road and tabulate their metrics.
@@ -230,12 +224,13 @@ def compare(controllers, road, duration, *, baseline="passive", metrics=None, da
     baseline : str or None, optional
         Name of the controller the others are compared with (default
         ``"passive"``); it is added if missing and a known name.
-    metrics : sequence of str, or dict, optional
-        Names of the metric registry (``["rms:a_p", "a_w", "tyre_load_ratio",
-        "tyre_off_ground_time"]``, see :func:`mrcontrol.evaluate_metric`),
-        or ``{key: (signal, "rms" | "peak", label)}`` (a value may also be a
-        registry name). By default :data:`mrcontrol.metrics.COMPARISON_METRICS` and
-        ``"tyre_off_ground_time"``. The tyre metrics use the static load of
+    metrics : str or sequence of str, optional
+        Names of the metric registry (see :func:`mrcontrol.evaluate_metric`
+        and :data:`mrcontrol.metrics.METRICS`); the table's rows, in this
+        order. By default the RMS of the seat and body accelerations, seat
+        displacement, seat travel, suspension travel and dynamic tyre
+        force, the peaks of seat acceleration and suspension travel, and
+        the time off the ground. The tyre metrics use the static load of
         ``car`` with the masses of ``params``.
     damper : optional
         Damper block or model for every closed loop (see
@@ -302,6 +297,7 @@ def compare(controllers, road, duration, *, baseline="passive", metrics=None, da
     if baseline is not None and baseline not in systems:
         raise ValueError(
             f"baseline {baseline!r} is not among the controllers {', '.join(systems)}")
+    _check_signals(specs, systems)
     load = _static_load(car, params)
     options = {"solve_ivp_kwargs": solve_ivp_kwargs} if engine == "python-control" else {}
     responses = {name: simulate(system, road, duration, dt=dt, engine=engine, params=params,
@@ -312,13 +308,15 @@ def compare(controllers, road, duration, *, baseline="passive", metrics=None, da
                   for name, resp in responses.items() if "tyre_force" in resp.output_labels}
     _warn_lift_off({n: f"{t * 1e3:.1f} ms" for n, t in off_ground.items() if t > 0},
                    loop_options)
-    table = _Table(values, baseline=baseline, labels={key: label for key, label, _ in specs},
+    table = _Table(values, baseline=baseline, labels=dict(specs),
                    title=f"Comparison on {road!r}, {duration:g} s")
     return Comparison(table, responses, road, off_ground)
 
 
 def compare_on_roads(controllers, road_classes=("A", "B", "C", "D", "E"), speeds=(10, 20, 30),
-                     duration=5.0, *, seeds=(0,), metrics=ROAD_METRICS, damper=None, car=None,
+                     duration=5.0, *, seeds=(0,),
+                     metrics=("a_w", "vdv", "tyre_load_ratio", "tyre_off_ground_time"),
+                     damper=None, car=None,
                      params=None, engine=None, outputs=None, dt=1e-3, as_frame=None,
                      **loop_options):
     """Every controller on ISO 8608 roads of several classes and speeds, tabulated.
@@ -342,9 +340,10 @@ def compare_on_roads(controllers, road_classes=("A", "B", "C", "D", "E"), speeds
         Simulated time (s), default 5; the comfort weighting needs >= 2.5 s.
     seeds : int or sequence of int, optional
         Seeds of the roads' phases, default ``(0,)``.
-    metrics : sequence of str, optional
-        Registry names (:func:`mrcontrol.evaluate_metric`); default
-        :data:`ROAD_METRICS`.
+    metrics : str or sequence of str, optional
+        Registry names (:func:`mrcontrol.evaluate_metric`); by default
+        comfort (ISO 2631-1 ``a_w`` and VDV of the seat) and road holding
+        (``tyre_load_ratio``, ``tyre_off_ground_time``).
     damper, car : optional
         Damper and plant parameters of the loops built here.
     params : dict, optional
@@ -390,9 +389,7 @@ def compare_on_roads(controllers, road_classes=("A", "B", "C", "D", "E"), speeds
     duration = positive(duration, "duration")
     if not (road_classes and speeds and seeds):
         raise ValueError("road_classes, speeds and seeds must not be empty")
-    specs = _metric_specs(ROAD_METRICS if metrics is None else metrics)
-    if any(kind != "name" for _, _, (kind, _) in specs):
-        raise ValueError("compare_on_roads takes registry metric names, e.g. ['a_w', 'vdv']")
+    specs = _metric_specs(metrics)
     if as_frame is not False:
         try:
             import pandas
@@ -403,9 +400,10 @@ def compare_on_roads(controllers, road_classes=("A", "B", "C", "D", "E"), speeds
     scenarios = list(itertools.product(road_classes, speeds, seeds))
     roads = [iso8608_road(c, v, v * duration, seed=s) for c, v, s in scenarios]
     systems = closed_loops(controllers, damper=damper, car=car, **loop_options)
+    _check_signals(specs, systems)
     load = _static_load(car, params)
     columns = {"controller": [], "road_class": [], "speed": [], "seed": [],
-               **{key: [] for key, _, _ in specs}}
+               **{name: [] for name, _ in specs}}
     lifts = {}
     for name, system in systems.items():
         record = outputs

@@ -36,14 +36,11 @@ __all__ = ["study", "run_study", "read_study"]
 #: Scenarios per chunk when none is given.
 DEFAULT_CHUNK_SIZE = 256
 
-# Test hook: called as ``_CHUNK_HOOK(chunk_number)`` after each chunk is recorded.
-_CHUNK_HOOK = None
-
 
 def study(controllers, roads=None, speeds=(20.0,), params=None, seeds=(0,), duration=4.0,
           metrics=DEFAULT_STUDY_METRICS, client=None, chunk_size=DEFAULT_CHUNK_SIZE,
           output=None, damper=None, engine=None, progress=None, *, dt=1e-3, step=None,
-          overwrite=False, retries=3, connect_timeout=10.0):
+          overwrite=False, retries=3, connect_timeout=10.0, on_chunk=None):
     """Run a study: every combination of the factors, one row per scenario.
 
     Parameters
@@ -91,6 +88,12 @@ def study(controllers, roads=None, speeds=(20.0,), params=None, seeds=(0,), dura
         Retries of a failed chunk on a cluster.
     connect_timeout : float, optional
         Seconds to wait for a scheduler given by its address.
+    on_chunk : callable, optional
+        Called as ``on_chunk(index, rows)`` after each chunk is recorded
+        (written to ``output`` when one is given), with the chunk's number
+        and its rows as a table with the study's columns; chunks arrive in
+        the order they finish. An exception it raises stops the study
+        (with ``output``, a rerun resumes after the chunks recorded).
 
     Returns
     -------
@@ -132,7 +135,7 @@ def study(controllers, roads=None, speeds=(20.0,), params=None, seeds=(0,), dura
                          duration, dt, step, metrics, damper, engine)
     return run_study(spec, client=client, chunk_size=chunk_size, output=output,
                      overwrite=overwrite, progress=progress, retries=retries,
-                     connect_timeout=connect_timeout)
+                     connect_timeout=connect_timeout, on_chunk=on_chunk)
 
 
 def _progress_bar(progress, total, initial):
@@ -140,13 +143,14 @@ def _progress_bar(progress, total, initial):
 
 
 def run_study(spec, *, client=None, chunk_size=DEFAULT_CHUNK_SIZE, output=None,
-              overwrite=False, progress=None, retries=3, connect_timeout=10.0):
+              overwrite=False, progress=None, retries=3, connect_timeout=10.0,
+              on_chunk=None):
     """Run the scenarios of a :class:`~mrcontrol.StudySpec` (see :func:`study`).
 
     Parameters
     ----------
     spec : StudySpec
-    client, chunk_size, output, overwrite, progress, retries, connect_timeout
+    client, chunk_size, output, overwrite, progress, retries, connect_timeout, on_chunk
         As :func:`study`.
 
     Returns
@@ -159,8 +163,9 @@ def run_study(spec, *, client=None, chunk_size=DEFAULT_CHUNK_SIZE, output=None,
     ValueError, ConnectionError, RuntimeError
         As :func:`study`.
     TypeError
-        If ``spec`` is not a StudySpec, ``output`` is not a path or
-        ``client`` is neither a client nor an address.
+        If ``spec`` is not a StudySpec, ``output`` is not a path,
+        ``client`` is neither a client nor an address, or ``on_chunk`` is
+        not callable.
     """
     import pandas as pd
 
@@ -168,6 +173,8 @@ def run_study(spec, *, client=None, chunk_size=DEFAULT_CHUNK_SIZE, output=None,
         raise TypeError(f"spec must be a StudySpec, got {type(spec).__name__}")
     chunk_size = integer(chunk_size, "chunk_size", low=1, high=65536)
     retries = integer(retries, "retries", low=0)
+    if on_chunk is not None and not callable(on_chunk):
+        raise TypeError(f"on_chunk must be a callable or None, got {type(on_chunk).__name__}")
     chunks = study_chunks(spec, chunk_size)
     store = None if output is None else StudyOutput(file_path(output, "output"), spec,
                                                     chunk_size, len(chunks), overwrite)
@@ -184,8 +191,8 @@ def run_study(spec, *, client=None, chunk_size=DEFAULT_CHUNK_SIZE, output=None,
         else:
             parts[i] = table
         bar.update(len(table))
-        if _CHUNK_HOOK is not None:
-            _CHUNK_HOOK(i)
+        if on_chunk is not None:
+            on_chunk(i, tidy_table(table, spec))
 
     try:
         if client is None:

@@ -49,7 +49,7 @@ from .toml_files import read_toml, write_toml
 __all__ = ["StudySpec"]
 
 #: Metrics of a study when none are given (valid for any duration).
-DEFAULT_STUDY_METRICS = ("rms:a_p", "rms:a_s", "travel_rms", "tyre_load_ratio")
+DEFAULT_STUDY_METRICS = ("rms:a_p", "rms:a_s", "rms:suspension_travel", "tyre_load_ratio")
 
 #: What each factor accepts: the types of a single item, and words for the message.
 _FACTORS = {
@@ -197,12 +197,16 @@ class StudySpec:
         from ..metrics.registry import get_metric
 
         for name in self.metrics:
-            metric = get_metric(name)
+            try:
+                metric = get_metric(name)
+            except ValueError as error:
+                raise ValueError(f"metrics: {str(error).removeprefix('name: ')}") from None
             for label, _, outputs in loops:
-                if metric.per_signal and metric.signal and metric.signal not in outputs:
+                missing = [s for s in metric.signals if s not in outputs]
+                if missing:
                     raise ValueError(
                         f"metric {name!r}: the loop of controller {label!r} has no output "
-                        f"{metric.signal!r}; its outputs are {', '.join(outputs)}")
+                        f"{missing[0]!r}; its outputs are {', '.join(outputs)}")
 
     # -- plain data ------------------------------------------------------------------
     def to_dict(self):

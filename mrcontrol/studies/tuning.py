@@ -1,13 +1,15 @@
 """Tuning controller parameters with :mod:`scipy.optimize` on batched simulations.
 
-The objective weighs comfort, suspension travel and tyre load, each
-normalised by the passive car on the same road::
+The objective weighs metrics of the registry (:data:`mrcontrol.metrics.METRICS`),
+by name, each normalised by the passive car on the same road::
 
-    J = w_c rms(a_p)/rms0(a_p) + w_s rms(x_s - x_us)/rms0(...) + w_t rms(F_tyre)/rms0(...)
-        + penalty * sum(max(0, ratio - 1)^2 over the constrained metrics)
+    J = sum over weighted metrics m of w_m m / m_passive
+        + penalty * sum(max(0, m / m_passive - 1)^2 over the constrained metrics)
 
 so that ``J = sum(w)`` for the passive car, and a constrained metric that
-gets worse than the passive car's is penalised. Two methods:
+gets worse than the passive car's is penalised. By default the weight is on
+``"rms:a_p"`` (seat comfort) and ``"rms:suspension_travel"`` and
+``"rms:tyre_force"`` are held to the passive car's. Two methods:
 
 ``"differential_evolution"``
     Every generation of :func:`scipy.optimize.differential_evolution` is
@@ -16,7 +18,8 @@ gets worse than the passive car's is penalised. Two methods:
 ``"gradient"``
     :func:`scipy.optimize.minimize` (L-BFGS-B, within the bounds) with the
     exact gradient of ``J`` from :func:`mrcontrol.metric_gradient`
-    (autodiff through the JAX simulation): local, a few dozen simulations.
+    (autodiff through the JAX simulation): local, a few dozen simulations;
+    every metric must be traceable (``"rms:<signal>"``, ``"peak:<signal>"``).
 """
 
 from __future__ import annotations
@@ -30,7 +33,7 @@ import scipy.optimize
 from ..blocks.checks import real, real_array
 from ..engine.batch import simulate_batch
 from ..loop.closedloop import closed_loop
-from ..metrics.basic import rms
+from ..metrics.registry import evaluate_metric, get_metric, traceable_metrics
 from .progress import progress_bar
 
 __all__ = ["TuningResult", "tuning_objective", "tune", "DEFAULT_WEIGHTS", "TUNING_METHODS"]
@@ -38,12 +41,31 @@ __all__ = ["TuningResult", "tuning_objective", "tune", "DEFAULT_WEIGHTS", "TUNIN
 #: Optimisers of :func:`tune`.
 TUNING_METHODS = ("differential_evolution", "gradient")
 
-#: Default objective weights: comfort only, with travel and tyre load held
-#: to the passive car's by the constraint.
-DEFAULT_WEIGHTS = {"seat_acceleration": 1.0, "suspension_travel": 0.0, "tyre_force": 0.0}
+#: Default objective weights by metric name: seat comfort only, with travel
+#: and tyre load held to the passive car's by the default constraint.
+DEFAULT_WEIGHTS = {"rms:a_p": 1.0}
 
-_SIGNALS = {"seat_acceleration": "a_p", "suspension_travel": "suspension_travel",
-            "tyre_force": "tyre_force", "sprung_acceleration": "a_s"}
+#: Metrics held to the passive car's by default.
+_CONSTRAINED = ("rms:suspension_travel", "rms:tyre_force")
+
+
+def _metrics(weights, constrained):
+    """Checked weights and constrained names, and every metric they use by name."""
+    weights = DEFAULT_WEIGHTS if weights is None else weights
+    if not isinstance(weights, dict):
+        raise TypeError(f"weights must be a dict {{metric name: weight}}, got {weights!r}")
+    weights = {k: real(w, f"weights[{k!r}]", low=0.0) for k, w in weights.items()}
+    if isinstance(constrained, str) or not isinstance(constrained, (list, tuple)) or \
+            not all(isinstance(k, str) for k in constrained):
+        raise TypeError(f"constrained must be a sequence of metric names, got {constrained!r}")
+    used = {}
+    for name in dict.fromkeys([*weights, *constrained]):
+        try:
+            used[name] = get_metric(name)
+        except (TypeError, ValueError) as error:
+            message = str(error).removeprefix("name: ")
+            raise ValueError(f"weights or constrained: {message}") from None
+    return weights, tuple(constrained), used
 
 
 @dataclass
@@ -59,8 +81,8 @@ class TuningResult:
     objective : float
         Objective value of the best candidate.
     ratios : dict
-        RMS of each weighted or constrained metric over the passive car's,
-        for the best candidate (from the batched simulation).
+        Each weighted or constrained metric over the passive car's, by
+        metric name, for the best candidate (from the batched simulation).
     optimizer : scipy.optimize.OptimizeResult
         The optimiser's own result.
     """
@@ -84,8 +106,8 @@ class TuningResult:
                             f"got {self.optimizer!r}")
 
 
-def tuning_objective(response, baseline, weights=None, constrained=("suspension_travel",
-                     "tyre_force"), penalty=100.0):
+def tuning_objective(response, baseline, weights=None, constrained=_CONSTRAINED,
+                     penalty=100.0):
     """Objective of :func:`tune` for each column of a batch.
 
     Parameters
@@ -93,11 +115,12 @@ def tuning_objective(response, baseline, weights=None, constrained=("suspension_
     response : control.TimeResponseData
         Batched (multi-trace) responses of the candidates.
     baseline : dict
-        RMS of the passive car by metric key.
+        The passive car's value of every metric, by metric name.
     weights : dict, optional
-        Weights by metric key (:data:`DEFAULT_WEIGHTS`).
+        Weights by metric name of the registry (:data:`DEFAULT_WEIGHTS`).
     constrained : sequence of str, optional
-        Metrics that must not exceed the passive car's.
+        Metric names that must not exceed the passive car's (by default
+        ``"rms:suspension_travel"`` and ``"rms:tyre_force"``).
     penalty : float, optional
         Weight of the squared constraint violation.
 
@@ -105,23 +128,19 @@ def tuning_objective(response, baseline, weights=None, constrained=("suspension_
     -------
     objective : numpy.ndarray, shape (N,)
     ratios : dict of numpy.ndarray
-        RMS over the baseline's, by metric key.
+        Each metric over the baseline's, by metric name.
+
+    Raises
+    ------
+    ValueError
+        If a metric name is unknown (the message lists the registered ones)
+        or the baseline lacks one or is not > 0.
     """
-    weights = DEFAULT_WEIGHTS if weights is None else weights
-    if not isinstance(weights, dict):
-        raise TypeError(f"weights must be a dict {{metric: weight}}, got {weights!r}")
-    weights = {k: real(w, f"weights[{k!r}]", low=0.0) for k, w in weights.items()}
-    if isinstance(constrained, str) or not isinstance(constrained, (list, tuple)) or \
-            not all(isinstance(k, str) for k in constrained):
-        raise TypeError(f"constrained must be a sequence of metric keys, got {constrained!r}")
+    weights, constrained, used = _metrics(weights, constrained)
     penalty = real(penalty, "penalty", low=0.0)
-    keys = list(dict.fromkeys([*weights, *constrained]))
-    unknown = [k for k in keys if k not in _SIGNALS]
-    if unknown:
-        raise ValueError(f"weights or constrained: unknown metric(s) {unknown}; available: "
-                         f"{', '.join(_SIGNALS)}")
+    keys = list(used)
     if not isinstance(baseline, dict):
-        raise TypeError(f"baseline must be a dict {{metric: RMS of the passive car}}, got "
+        raise TypeError(f"baseline must be a dict {{metric: value of the passive car}}, got "
                         f"{baseline!r}")
     missing = [k for k in keys if k not in baseline]
     if missing:
@@ -130,7 +149,7 @@ def tuning_objective(response, baseline, weights=None, constrained=("suspension_
     if not isinstance(response, control.TimeResponseData):
         raise TypeError("response must be a control.TimeResponseData, got "
                         f"{type(response).__name__}")
-    ratios = {k: np.atleast_1d(rms(response, _SIGNALS[k])) / base[k] for k in keys}
+    ratios = {k: np.atleast_1d(evaluate_metric(response, k)) / base[k] for k in keys}
     objective = sum(w * ratios[k] for k, w in weights.items())
     for k in constrained:
         objective = objective + penalty * np.maximum(ratios[k] - 1.0, 0.0) ** 2
@@ -141,12 +160,15 @@ def _keys(loop, bounds):
     keys = {}
     for short, pair in bounds.items():
         key = f"controller_{short}"
+        if key not in loop.params and isinstance(short, str) and short in loop.params:
+            key = short                       # a parameter key of any block of the loop
         if key not in loop.params:
             available = [k[len("controller_"):] for k in loop.params
                          if k.startswith("controller_")]
             raise ValueError(
                 f"bounds: the controller has no parameter {short!r}; its parameters are "
-                f"{', '.join(available) or 'none'}")
+                f"{', '.join(available) or 'none'} (or give a parameter key of the loop: "
+                f"{', '.join(k for k in loop.params if not k.startswith('controller_'))})")
         try:
             low, high = (float(v) for v in pair)
         except (TypeError, ValueError):
@@ -163,12 +185,10 @@ def _gradient_search(loop, keys, road, duration, baseline, weights, constrained,
 
     from ..analysis.gradient import metric_gradient
 
-    weights = DEFAULT_WEIGHTS if weights is None else weights
-    used = list(dict.fromkeys([*weights, *constrained]))
+    weights, constrained, used = _metrics(weights, constrained)
 
     def objective_of(response):
-        ratios = {k: jnp.sqrt(jnp.mean(response.outputs[_SIGNALS[k]] ** 2)) / baseline[k]
-                  for k in used}
+        ratios = {k: m.traced(response.outputs) / baseline[k] for k, m in used.items()}
         value = sum(w * ratios[k] for k, w in weights.items())
         for k in constrained:
             value = value + penalty * jnp.maximum(ratios[k] - 1.0, 0.0) ** 2
@@ -188,7 +208,7 @@ def _gradient_search(loop, keys, road, duration, baseline, weights, constrained,
 
 
 def tune(controller, bounds, road, duration, *, weights=None,
-         constrained=("suspension_travel", "tyre_force"), damper=None, car=None,
+         constrained=_CONSTRAINED, damper=None, car=None,
          method="differential_evolution", maxiter=15, popsize=8, seed=0, step=None,
          penalty=100.0, engine=None, progress=None, **loop_options):
     """Optimise a controller's parameters on a road.
@@ -200,15 +220,20 @@ def tune(controller, bounds, road, duration, *, weights=None,
         :func:`mrcontrol.skyhook` has ``c_sky``); in the loop its keys are
         ``controller_<name>``.
     bounds : dict
-        ``{short name: (low, high)}``, e.g. ``{"c_sky": (500, 10000)}``.
+        ``{name: (low, high)}``: a short name of the controller's parameter
+        (``{"c_sky": (500, 10000)}`` is ``controller_c_sky``), or any
+        python-control parameter key of the loop (``"plant_c_s"``, or a
+        block of the user's own).
     road : Road
         Road to tune on.
     duration : float
         Simulated time (s).
     weights : dict, optional
-        Objective weights (see :func:`tuning_objective`).
+        Objective weights by metric name (see :func:`tuning_objective`),
+        ``{"rms:a_p": 1.0}`` by default.
     constrained : sequence of str, optional
-        Metrics held to the passive car's.
+        Metric names held to the passive car's (``"rms:suspension_travel"``
+        and ``"rms:tyre_force"`` by default).
     damper : optional
         As for :func:`mrcontrol.closed_loop`.
     car : QuarterCarParams, optional
@@ -240,18 +265,25 @@ def tune(controller, bounds, road, duration, *, weights=None,
     ------
     ValueError
         If a parameter name is not one of the controller's (the message lists
-        them), a bound is not ``low < high``, or the method is unknown.
+        them), a bound is not ``low < high``, a metric name is unknown (the
+        message lists the registered ones) or, for ``method="gradient"``, not
+        traceable, or the method is unknown.
     """
     if not bounds:
         raise ValueError("bounds must name at least one parameter")
     if method not in TUNING_METHODS:
         raise ValueError(f"method must be one of {', '.join(TUNING_METHODS)}, got {method!r}")
-    loop = closed_loop(controller, damper=damper, params=car, **loop_options)
+    _, _, used = _metrics(weights, constrained)
+    untraceable = [k for k, m in used.items() if not m.traceable]
+    if method == "gradient" and untraceable:
+        raise ValueError(f"weights or constrained: method='gradient' needs metrics JAX can "
+                         f"trace ({', '.join(traceable_metrics())}), got {untraceable}")
+    loop = closed_loop(controller, damper=damper, car=car, **loop_options)
     keys = _keys(loop, bounds)
-    outputs = list(dict.fromkeys(_SIGNALS.values()))
-    reference = simulate_batch(closed_loop(None, params=car), road, duration, step=step,
+    outputs = list(dict.fromkeys(s for m in used.values() for s in m.signals)) or None
+    reference = simulate_batch(closed_loop(None, car=car), road, duration, step=step,
                                outputs=outputs, engine=engine)
-    baseline = {k: float(np.atleast_1d(rms(reference, s))[0]) for k, s in _SIGNALS.items()}
+    baseline = {k: float(np.atleast_1d(evaluate_metric(reference, k))[0]) for k in used}
 
     def run(columns):
         columns = np.atleast_2d(columns)
