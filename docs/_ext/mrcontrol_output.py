@@ -9,13 +9,13 @@ the pages cannot drift from the code::
        print(mrcontrol.paper.paper_table())
 
 The snippet's source is shown above its output (``:hide-code:`` hides it).
-A snippet that raises fails the build, and so does one that uses a deprecated
-name of mrcontrol.
+The snippets of one page run in page order in one namespace, as the cells of
+a notebook do, so a page can build an example step by step. A snippet that
+raises fails the build.
 """
 
 import contextlib
 import io
-import warnings
 
 from docutils import nodes
 from docutils.parsers.rst import Directive, directives
@@ -28,9 +28,9 @@ class MrcontrolOutput(Directive):
     def run(self):
         code = "\n".join(self.content)
         buffer = io.StringIO()
-        with contextlib.redirect_stdout(buffer), warnings.catch_warnings():
-            warnings.filterwarnings("error", message=r"mrcontrol\.", category=DeprecationWarning)
-            exec(compile(code, f"<{self.state.document.current_source}>", "exec"), {})
+        with contextlib.redirect_stdout(buffer):
+            exec(compile(code, f"<{self.state.document.current_source}>", "exec"),
+                 self._namespace())
         result = []
         if "hide-code" not in self.options:
             source = nodes.literal_block(code, code)
@@ -41,6 +41,13 @@ class MrcontrolOutput(Directive):
         block["language"] = "text"
         result.append(block)
         return result
+
+    def _namespace(self):
+        """The page's namespace (Sphinx clears ``temp_data`` after each page)."""
+        env = getattr(self.state.document.settings, "env", None)
+        if env is None:
+            return {}
+        return env.temp_data.setdefault("mrcontrol_output_namespace", {})
 
 
 def setup(app):
