@@ -20,6 +20,7 @@ and the anchor (on the scenario with the nominal parameters).
     python benchmarks/bench_engine.py                 # N = 1, 100, 10000
     python benchmarks/bench_engine.py --sizes 1 100   # quicker
     python benchmarks/bench_engine.py --engines jax   # skip numpy
+    python benchmarks/bench_engine.py --write         # and docs/_generated/bench_engine.rst
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ import argparse
 import time
 
 import numpy as np
+from doc_tables import add_write_option, command, rst_table, write
 
 import mrcontrol
 from mrcontrol.config import jax_workers
@@ -70,11 +72,15 @@ def main(argv=None):
                         help="skip the loops with a controller sampled at 1 kHz")
     parser.add_argument("--repeat", type=int, default=3,
                         help="warm JAX calls timed per row; the best is printed (default 3)")
+    add_write_option(parser, "bench_engine.rst")
     args = parser.parse_args(argv)
     road, duration = mrcontrol.paper_step(), mrcontrol.paper.PAPER_DURATION
-    print(f"engines available: {', '.join(mrcontrol.engine.available_engines())}; default step "
-          f"{1e3 * mrcontrol.config.defaults['engine.step']:g} ms; JAX chunks on {jax_workers()} threads; "
-          f"warm JAX: best of {max(1, args.repeat)}")
+    step_ms = 1e3 * mrcontrol.config.defaults['engine.step']
+    setting = (f"engines available: {', '.join(mrcontrol.engine.available_engines())}; default "
+               f"step {step_ms:g} ms; JAX chunks on {jax_workers()} threads; "
+               f"warm JAX: best of {max(1, args.repeat)}")
+    print(setting)
+    table = []
     print(f"{'loop':13s} {'engine':15s} {'N':>6s} {'first s':>9s} {'s/scenario':>11s} "
           f"{'speed-up':>9s} {'max metric diff':>16s}")
     anchors = {}
@@ -87,6 +93,8 @@ def main(argv=None):
             anchors[continuous] = (time.perf_counter() - start, _metrics(anchor))
             print(f"{label:13s} {'python-control':15s} {1:6d} {anchors[continuous][0]:9.3f} "
                   f"{anchors[continuous][0]:11.4f} {1.0:9.1f} {0.0:16.2e}")
+            table.append([label, "python-control", 1, f"{anchors[continuous][0]:.3f}",
+                          f"{anchors[continuous][0]:.4f}", "1.0", f"{0.0:.2e}"])
         anchor_cost, reference = anchors[continuous]
         for engine in args.engines:
             for n in args.sizes:
@@ -114,6 +122,12 @@ def main(argv=None):
                 diff = np.max(np.abs(_metrics(batch, nominal) - reference) / reference)
                 print(f"{label:13s} {engine:15s} {n:6d} {first:9.3f} {per:11.6f} "
                       f"{anchor_cost / per:9.1f} {diff:16.2e}", flush=True)
+                table.append([label, engine, n, f"{first:.3f}", f"{per:.6f}",
+                              f"{anchor_cost / per:.1f}", f"{diff:.2e}"])
+    if args.write:
+        header = ["loop", "engine", "N", "first s", "s/scenario", "speed-up", "max metric diff"]
+        write("bench_engine.rst", f"{setting}.\n\n{rst_table(header, table)}",
+              command("bench_engine.py", argv))
 
 
 if __name__ == "__main__":

@@ -207,9 +207,12 @@ def format_table(rows):
 
 def main(argv=None):
     """Command-line entry point."""
+    from doc_tables import add_write_option, command, write  # benchmarks/ is on sys.path
+
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="N = 1, 100, 2000")
     parser.add_argument("--repeats", type=int, default=5)
+    add_write_option(parser, "bench_fuzzy.txt")
     args = parser.parse_args(argv)
     ns = (1, 100, 2000) if args.quick else (1, 1000, 100_000)
     warnings.filterwarnings("ignore", category=DeprecationWarning)   # skfuzzy, numpy 2
@@ -219,10 +222,14 @@ def main(argv=None):
           f"{platform.machine()}; best of {args.repeats} repeats")
     print("'mrcontrol x faster' = this row's us/point / mrcontrol's evaluate at the same N")
     print("scikit-fuzzy per point and on arrays are timed on subsets ('timed' column)")
-    print(format_table(rows))
+    lines = [format_table(rows)]
     for v, (ours, ffv, skv) in edge_check().items():
-        print(f"edge Vs = Vrel = {v}: mrcontrol {ours:.6f}, ferrifuzz {ffv:.6f}, "
-              f"scikit-fuzzy {skv:.6f}")
+        lines.append(f"edge Vs = Vrel = {v}: mrcontrol {ours:.6f}, ferrifuzz {ffv:.6f}, "
+                     f"scikit-fuzzy {skv:.6f}")
+    print("\n".join(lines))
+    if args.write:
+        write("bench_fuzzy.txt", "\n".join([f"best of {args.repeats} repeats", *lines]),
+              command("bench_fuzzy.py", argv))
     print(f"total {time.perf_counter() - t0:.1f} s")
 
 

@@ -20,6 +20,9 @@ scenarios from the growth between the sizes, and says so.
     python benchmarks/bench_study.py                   # both parts (about 2 minutes)
     python benchmarks/bench_study.py --part speed
     python benchmarks/bench_study.py --part memory --distributed
+    python benchmarks/bench_study.py --part speed --write   # docs/_generated/bench_study.rst
+
+``--write`` writes part 1's table, which ``docs/studies.rst`` includes.
 """
 
 from __future__ import annotations
@@ -30,12 +33,14 @@ import subprocess
 import sys
 import time
 
+from doc_tables import add_write_option, command, rst_table, write
+
 import mrcontrol
 from mrcontrol.studies import run_study
 from mrcontrol.studies.plan import study_chunks
 from mrcontrol.studies.spec import StudySpec
 
-SPEED_METRICS = ("rms:a_p", "rms:a_s", "travel_rms", "tyre_load_ratio")
+SPEED_METRICS = ("rms:a_p", "rms:a_s", "rms:suspension_travel", "tyre_load_ratio")
 
 
 def speed_spec(seeds):
@@ -95,6 +100,22 @@ def speed(seeds, chunk_size):
         print(f"  speed-up of 2 workers over 1 ({run}): "
               f"{times[('1 worker(s)', run)] / times[('2 worker(s)', run)]:.2f}x")
     return rows
+
+
+def speed_table(rows):
+    """Part 1's rows as a reStructuredText table, with the speed-ups of 2 workers over 1."""
+    runs = {(r[0], r[1]): r for r in rows}
+    table = []
+    for name in dict.fromkeys(r[0] for r in rows):
+        cold, warm = runs[(name, "cold")], runs[(name, "warm")]
+        table.append([name, f"{cold[2]:.1f}", f"{warm[2]:.1f}",
+                      f"{1e3 * warm[2] / warm[3]:.2f}",
+                      "--" if name == "in-process" else ("yes" if cold[4] and warm[4] else "no")])
+    ratios = [f"{run} {runs[('1 worker(s)', run)][2] / runs[('2 worker(s)', run)][2]:.2f}x"
+              for run in ("cold", "warm")]
+    header = ["run", "cold s", "warm s", "warm ms/scenario", "same numbers as in-process"]
+    return (f"{rows[0][3]} scenarios. Speed-up of 2 workers over 1: {', '.join(ratios)}.\n\n"
+            + rst_table(header, table))
 
 
 def _peak_kib():
@@ -164,12 +185,15 @@ def main(argv=None):
     parser.add_argument("--distributed", action="store_true",
                         help="part 2 on 2 workers instead of in-process")
     parser.add_argument("--memory-child", type=int, help=argparse.SUPPRESS)
+    add_write_option(parser, "bench_study.rst")
     args = parser.parse_args(argv)
     if args.memory_child is not None:
         return _memory_child(args.memory_child, args.chunk_size or 1024, args.distributed)
     print(f"mrcontrol {mrcontrol.__version__}, python {sys.version.split()[0]}")
     if args.part in ("speed", "both"):
-        speed(args.seeds, args.chunk_size or 128)
+        rows = speed(args.seeds, args.chunk_size or 128)
+        if args.write:
+            write("bench_study.rst", speed_table(rows), command("bench_study.py", argv))
     if args.part in ("memory", "both"):
         memory(args.memory_sizes, args.chunk_size or 1024, args.distributed)
     return 0

@@ -7,16 +7,24 @@ it tunes the continuous skyhook gain and the paper-structure fuzzy scales with
 both methods and prints time, the parameters found and the objective.
 
     python benchmarks/bench_tune.py
+    python benchmarks/bench_tune.py --write   # and docs/_generated/bench_tune.rst
 """
 
 from __future__ import annotations
 
+import argparse
 import time
+
+from doc_tables import add_write_option, command, rst_table, write
 
 import mrcontrol
 
 
-def main():
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    add_write_option(parser, "bench_tune.rst")
+    args = parser.parse_args(argv)
+    table = []
     print(f"{'design':8s} {'method':24s} {'time s':>7s} {'objective':>10s}  parameters")
     for name, (factory, bounds) in mrcontrol.paper.TUNING_SETUPS.items():
         if name == "sh_add":
@@ -26,13 +34,19 @@ def main():
                                 ("gradient", {"maxiter": 30})):
             start = time.perf_counter()
             result = mrcontrol.tune(factory(), bounds, mrcontrol.paper_step(),
-                                    mrcontrol.paper.PAPER_DURATION, damper=mrcontrol.paper.paper_damper(),
+                                    mrcontrol.paper.PAPER_DURATION,
+                                    damper=mrcontrol.paper.paper_damper(),
                                     method=method, seed=0,
                                     step=mrcontrol.paper.TUNING_STEP, **options)
             cost = time.perf_counter() - start
             values = ", ".join(f"{k} = {v:.4g}" for k, v in result.parameters.items())
             print(f"{name:8s} {method:24s} {cost:7.1f} {result.objective:10.4f}  {values}",
                   flush=True)
+            table.append([name, method, f"{cost:.1f}", f"{result.objective:.4f}", values])
+    if args.write:
+        write("bench_tune.rst",
+              rst_table(["design", "method", "time s", "objective", "parameters"], table),
+              command("bench_tune.py", argv))
 
 
 if __name__ == "__main__":

@@ -15,6 +15,10 @@ tyre-load ratio) against the 0.25 ms run.
     python benchmarks/engine_accuracy.py              # every controller, ~15 min
     python benchmarks/engine_accuracy.py skyhook add  # some of them
     python benchmarks/engine_accuracy.py --step 1e-3  # every law at one fixed step
+    python benchmarks/engine_accuracy.py --write      # and docs/_generated/engine_accuracy.rst
+
+``--write`` writes, per controller, its step and the largest difference of the
+four metrics on each road, with the ISO 2631 line, for ``docs/engine.rst``.
 """
 
 from __future__ import annotations
@@ -23,8 +27,10 @@ import argparse
 import sys
 
 import numpy as np
+from doc_tables import add_write_option, command, rst_table, write
 
 import mrcontrol
+from mrcontrol.engine.prepare import default_step
 
 METRICS = ("a_p", "a_s", "x_p", "seat_travel")
 
@@ -34,14 +40,17 @@ def main(argv=None):
     parser.add_argument("names", nargs="*", help="controllers (default: all)")
     parser.add_argument("--step", type=float, default=None,
                         help="fixed step (s) for every law instead of its default")
+    add_write_option(parser, "engine_accuracy.rst")
     args = parser.parse_args(argv)
     names = args.names or sorted(mrcontrol.CONTROLLERS)
     roads = {"step": mrcontrol.paper_step(), "bump": mrcontrol.paper_bump()}
     worst = 0.0
+    table = []
     print(f"{'controller':16s} {'road':5s} " + " ".join(f"{m:>12s}" for m in METRICS))
     for name in names:
         loop = mrcontrol.closed_loop(mrcontrol.make_controller(name),
                                      damper=mrcontrol.paper.paper_damper())
+        row = [name, _step_label(args.step or default_step(loop))]
         for road_name, road in roads.items():
             reference = mrcontrol.simulate(loop, road, 4.0, engine="python-control",
                                            solve_ivp_kwargs={"rtol": 1e-8, "atol": 1e-10})
@@ -49,11 +58,21 @@ def main(argv=None):
             diffs = [abs(mrcontrol.rms(fast, m) / mrcontrol.rms(reference, m) - 1)
                      for m in METRICS]
             worst = max(worst, *diffs)
+            row.append(f"{100 * max(diffs):.3f} %")
             print(f"{name:16s} {road_name:5s} " + " ".join(f"{100 * d:11.4f}%" for d in diffs),
                   f"({fast.engine})", flush=True)
+        table.append(row)
     print(f"largest difference: {100 * worst:.4f} % (goal: 0.5 %)")
-    comfort = _comfort() if args.step is None else 0.0
+    comfort, line = _comfort() if args.step is None else (0.0, "")
+    if args.write:
+        text = rst_table(["controller", "step", *(f"{r} road" for r in roads)], table)
+        write("engine_accuracy.rst" if args.step is None else "engine_accuracy_fixed_step.rst",
+              text + (f"\n\n{line}" if line else ""), command("engine_accuracy.py", argv))
     return 0 if np.isfinite(worst) and np.isfinite(comfort) else 1
+
+
+def _step_label(step):
+    return f"{1e3 * step:g} ms" if step >= 1e-4 else f"{1e6 * step:.0f} us"
 
 
 def _comfort():
@@ -69,9 +88,10 @@ def _comfort():
     reference = values[2.5e-4]
     for step, label in ((5e-4, "0.5 ms"), (None, "default")):
         worst = np.max(np.abs(values[step] / reference - 1))
-        print(f"ISO 2631 measures, 4 class-C roads of 20 s, {label} step against 0.25 ms: "
-              f"largest difference {worst:.2e}")
-    return worst
+        line = (f"ISO 2631 measures, 4 class-C roads of 20 s, {label} step against 0.25 ms: "
+                f"largest difference {worst:.1e}")
+        print(line)
+    return worst, line
 
 
 if __name__ == "__main__":

@@ -63,7 +63,8 @@ def fusion(rounds=5):
             variants = {}
             for materialize in (True, False):
                 fn = jax.jit(backends.jax_function(problem.graph, problem.rows, False, layout,
-                                                   materialize=materialize))
+                                                   materialize=materialize,
+                                                   solver=problem.solver))
                 text = fn.lower(*args).compile().as_text()
                 count = ""
                 if problem.size > 1:

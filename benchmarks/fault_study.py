@@ -11,8 +11,8 @@ must stay bounded (the engines refuse a non-finite response; the script
 also checks the travel and the tyre force against :data:`BOUNDS`). It
 prints, for each road and each metric of :data:`METRICS`, the fault-free
 value and the change (%) under each fault, as reStructuredText tables
-(``docs/reliability.rst`` holds one run's output), and how long the
-fail-safe was engaged.
+(``--write`` also writes them to ``docs/_generated/fault_study.rst``, which
+``docs/reliability.rst`` includes), and how long the fail-safe was engaged.
 
 Sensor faults act on one signal the controller reads (:func:`fault_signal`):
 ``v_s`` where it reads it, else its first input; controllers that read no
@@ -30,9 +30,10 @@ import sys
 import time
 
 import numpy as np
+from doc_tables import add_write_option, command, write
 
 import mrcontrol
-from mrcontrol import faults
+from mrcontrol.loop import faults
 
 __all__ = ["FAULT_START", "SCALES", "FAULTS", "METRICS", "BOUNDS", "fault_signal",
            "study_roads", "run_controller", "run_study", "format_tables", "main"]
@@ -179,6 +180,7 @@ def main(argv=None):
                         help="comma-separated names (default: all but passive)")
     parser.add_argument("--duration", type=float, default=4.0, help="simulated time (s)")
     parser.add_argument("--engine", default=None, help="simulation engine (default: fastest)")
+    add_write_option(parser, "fault_study.rst")
     args = parser.parse_args(argv)
     names = [n for n in mrcontrol.CONTROLLERS if n != "passive"] if args.controllers is None \
         else [n.strip() for n in args.controllers.split(",") if n.strip()]
@@ -191,7 +193,10 @@ def main(argv=None):
     except RuntimeError as error:
         print(f"unbounded or failed run: {error}", file=sys.stderr)
         return 1
-    print(format_tables(study, args.duration))
+    tables = format_tables(study, args.duration)
+    print(tables)
+    if args.write:
+        write("fault_study.rst", tables, command("fault_study.py", argv))
     print(f"\n{sum(len(r) for r in study.values())} loops x 2 roads, every response bounded; "
           f"{time.perf_counter() - start:.0f} s", file=sys.stderr)
     return 0
