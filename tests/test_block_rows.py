@@ -109,6 +109,7 @@ def test_rows_and_arrays_give_the_same_response_on_every_engine(sample_time):
             mrcontrol.rms(reference, "a_p"), rel=5e-3)
 
 
+@pytest.mark.slow
 def test_the_plant_declares_its_derivative_among_its_outputs(monkeypatch):
     from mrcontrol.engine import graph as graph_module
 

@@ -36,6 +36,7 @@ def test_bad_parameters():
         SpencerBoucWen(bad)
 
 
+@pytest.mark.slow
 def test_loop_grows_with_current_and_is_dissipative():
     # 5 Hz, +/-5 mm (the paper's Fig. 1 test). Measured energies per cycle:
     # 6.5, 11.6, 16.5, 26.2 J at 0, 0.5, 1, 2 A; force range 0.78 to 2.8 kN.

@@ -140,6 +140,7 @@ def test_a_users_model_runs_in_the_closed_loop(engine):
     assert np.count_nonzero(i == 0.0) > 10 and np.count_nonzero(i == model.i_max) > 10
 
 
+@pytest.mark.slow
 def test_a_static_users_model_and_a_current_controller():
     # No states (the inverse has none either); a duck-typed class.
     resp = simulate(closed_loop(skyhook(6000.0), damper=DuckBingham()), ROAD, 0.4,

@@ -14,4 +14,4 @@ def test_tuned_designs_are_reproduced_by_their_tuning(name):
     for key, value in mrcontrol.paper.TUNED_DESIGNS[name].items():
         assert result.parameters[key] == pytest.approx(value, rel=1e-6)
     # ... and it keeps travel and tyre load below the passive car's.
-    assert result.ratios["suspension_travel"] < 1.0 and result.ratios["tyre_force"] < 1.0
+    assert result.ratios["rms:suspension_travel"] < 1.0 and result.ratios["rms:tyre_force"] < 1.0

@@ -103,6 +103,7 @@ def test_an_algebraic_loop_names_its_blocks():
         simulate(loop, STEP, 0.1, engine="numpy")
 
 
+@pytest.mark.slow
 def test_batch_columns_equal_single_runs_with_per_scenario_plant_parameters():
     loop = closed_loop(skyhook(), damper=DAMPER)
     masses = np.array([300.0, 350.0, 500.0])

@@ -199,6 +199,7 @@ def test_dropout_nan():
     assert forever.breakpoints == (1.0,) and np.isnan(_series(forever, [1e6])[0])
 
 
+@pytest.mark.slow
 def test_dropout_hold_freezes_the_last_healthy_value():
     tau = faults.HOLD_TIME_CONSTANT
     block = faults.sensor_dropout("a_s", 1.0, 0.5, "hold")
@@ -240,6 +241,7 @@ def test_delay_lags_step_response_is_the_erlang_cdf(order):
     np.testing.assert_allclose(_step_response(block, t), erlang, atol=1e-7)
 
 
+@pytest.mark.slow
 def test_delay_pade_step_response():
     delay = 0.02
     first = faults.sensor_delay("v_rel", delay, order=1, method="pade")
@@ -518,7 +520,9 @@ def _assert_bounded(signals):
     assert np.all((signals["i"] >= 0.0) & (signals["i"] <= 2.0))
 
 
-@pytest.mark.parametrize("controller", sorted(LOOP_CONTROLLERS))
+# the skyhook half runs in the default suite, the ADD half (the slower law) under -m slow
+@pytest.mark.parametrize("controller", [pytest.param(c, marks=pytest.mark.slow) if c == "add"
+                                        else c for c in sorted(LOOP_CONTROLLERS)])
 @pytest.mark.parametrize("kind", sorted(LOOP_FAULTS))
 def test_each_fault_in_a_closed_loop_stays_bounded(kind, controller):
     fault = LOOP_FAULTS[kind](LOOP_CONTROLLERS[controller])

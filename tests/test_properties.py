@@ -126,6 +126,7 @@ _SIGNALS = ["x_p", "x_s", "v_s", "suspension_travel"]
 _LOOP = []
 
 
+@pytest.mark.slow
 @settings(max_examples=3, phases=[Phase.explicit, Phase.generate], **SETTINGS)
 @given(st.floats(0.6, 1.6), st.floats(0.5, 2.0), st.floats(1000.0, 6000.0),
        st.floats(0.02, 0.1), st.integers(4, 30))

@@ -183,6 +183,7 @@ class Interrupt(Exception):
     pass
 
 
+@pytest.mark.slow
 def test_interrupted_study_resumes_from_its_output(spec, table, tmp_path):
     output = tmp_path / "results.parquet"
     seen = []

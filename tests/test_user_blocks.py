@@ -114,6 +114,7 @@ def test_make_block_rejects_bad_parameter_declarations():
         make_block(None, filter_output, inputs=["u"], outputs=["y"], name="x", params=[1.0])
 
 
+@pytest.mark.slow
 def test_a_plain_numpy_nlsys_runs_on_python_control_and_numpy():
     def law(t, x, u, params):
         return np.array([params.get("c", 2500.0) * u[0]])
