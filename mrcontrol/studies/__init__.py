@@ -8,7 +8,7 @@ simulations), :mod:`.store` (the output folder) and :mod:`.results`
 (summaries and plots of a study's table).
 """
 
-from . import builders, comparison, comparison_plots, results, run, spec, tuning
+from . import builders, comparison, comparison_plots, results, run, spec, tuning  # noqa: F401
 from .builders import RoadKind, register_damper_kind, register_road_kind
 from .comparison import *  # noqa: F403
 from .comparison_plots import *  # noqa: F403
