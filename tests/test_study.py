@@ -290,3 +290,30 @@ def test_cli_command(tmp_path, capsys):
     assert study_command(args) == 2
     err = capsys.readouterr().err
     assert err.startswith("mrcontrol study: ") and err.count("\n") == 1
+
+
+def test_a_registered_road_kind_is_known_to_study_descriptions():
+    from mrcontrol.studies import builders
+
+    with pytest.raises(ValueError, match="unknown|'kind'"):
+        StudySpec(["passive"], [{"kind": "my_step"}], duration=1.0)
+    kind = mrcontrol.studies.RoadKind(lambda speed, seed, height=0.05: mrcontrol.step(height),
+                                      False, False, (), ("height",))
+    mrcontrol.studies.register_road_kind("my_step", kind)
+    try:
+        _check_registered_kind(builders, kind)
+    finally:
+        del builders.ROAD_KINDS["my_step"]
+
+
+def _check_registered_kind(builders, kind):
+    spec = StudySpec(["passive"], [{"kind": "my_step", "height": 0.02}], duration=1.0)
+    assert spec.roads[0].kind == "my_step"
+    road = builders.build_road(spec.roads[0], 10.0, 0)
+    assert road(1.0) == pytest.approx(0.02)
+    with pytest.raises(ValueError, match="road kind 'my_step' is already registered"):
+        mrcontrol.studies.register_road_kind("my_step", kind)
+    with pytest.raises(ValueError, match="must be an identifier"):
+        mrcontrol.studies.register_road_kind("my step", kind)
+    with pytest.raises(TypeError, match="kind must be a RoadKind"):
+        mrcontrol.studies.register_road_kind("other", lambda speed, seed: None)

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..blocks.checks import choice, real
+from ..blocks.checks import block_name, choice, real
 
 __all__ = ["ROAD_KINDS", "DAMPER_KINDS", "DISTRIBUTIONS", "RoadKind", "register_road_kind",
            "register_damper_kind", "build_road",
@@ -116,6 +116,13 @@ ROAD_KINDS = {
 }
 
 
+def _check_new_kind(name, kinds, what):
+    """``name`` by the one name rule, and not a kind of ``kinds`` already."""
+    block_name(name, "name")
+    if name in kinds:
+        raise ValueError(f"name: {what} kind {name!r} is already registered")
+
+
 def register_road_kind(name, kind):
     """Make a road kind known to study descriptions by name.
 
@@ -135,12 +142,9 @@ def register_road_kind(name, kind):
     ValueError
         If ``name`` is not an identifier or already a kind.
     TypeError
-        If ``kind`` is not a :class:`RoadKind`.
+        If ``name`` is not a string or ``kind`` not a :class:`RoadKind`.
     """
-    if not isinstance(name, str) or not name.isidentifier():
-        raise ValueError(f"name must be an identifier (str), got {name!r}")
-    if name in ROAD_KINDS:
-        raise ValueError(f"name: road kind {name!r} is already registered")
+    _check_new_kind(name, ROAD_KINDS, "road")
     if not isinstance(kind, RoadKind):
         raise TypeError(f"kind must be a RoadKind, got {type(kind).__name__}")
     ROAD_KINDS[name] = kind
@@ -161,12 +165,9 @@ def register_damper_kind(name, factory):
     ValueError
         If ``name`` is not an identifier or already a kind.
     TypeError
-        If ``factory`` is not callable.
+        If ``name`` is not a string or ``factory`` not callable.
     """
-    if not isinstance(name, str) or not name.isidentifier():
-        raise ValueError(f"name must be an identifier (str), got {name!r}")
-    if name in DAMPER_KINDS:
-        raise ValueError(f"name: damper kind {name!r} is already registered")
+    _check_new_kind(name, DAMPER_KINDS, "damper")
     if not callable(factory):
         raise TypeError(f"factory must be callable, got {type(factory).__name__}")
     DAMPER_KINDS[name] = factory
