@@ -19,7 +19,7 @@ import numpy as np
 from .. import config
 from ..blocks.checks import positive, real_array
 from ..blocks.declaration import block_info
-from ..roads.profiles import Road, check_road
+from ..roads.profiles import check_road
 from .backends import ENGINES, Problem, available_engines, is_warm
 from .core import TimeGrid, sample_flags, sample_instants
 from .graph import system_graph
@@ -475,8 +475,3 @@ class _Joined:
 def _finished(item):
     start, stop, future = item
     return start, stop, future.result()
-
-
-def road_like(value):
-    """True for a Road, a callable, or a list of them."""
-    return isinstance(value, Road) or callable(value) or isinstance(value, (list, tuple))
