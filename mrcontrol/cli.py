@@ -6,15 +6,18 @@ including the memory the results will need (the engines' guard,
 line on stderr, ``mrcontrol <command>: <message>``, and exit status 2; an
 interrupt exits with 130. ``paper`` and ``compare`` print the damper and
 the controller design they use before their table (on stderr with
-``--json``, so that the JSON stays the only output).
+``--json``, so that the JSON stays the only output). A warning is one line
+on stderr, ``warning: <message>``.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
-import os
 import sys
+import tempfile
+import warnings
 from pathlib import Path
 
 __all__ = ["main"]
@@ -25,6 +28,13 @@ __all__ = ["main"]
 #: ``mrcontrol.paper.paper_damper()``, which reproduces Table 3 (``mrcontrol paper``
 #: always uses it); ``"viscous"``, the earlier name of ``"default"``.
 DAMPERS = ("default", "paper", "viscous")
+
+#: Formats of ``mrcontrol compare --output``, by suffix.
+OUTPUT_FORMATS = (".csv", ".parquet", ".json")
+
+#: ``mrcontrol compare --road`` names kept from before road descriptions: the
+#: paper's roads (any other name is a study road, e.g. ``iso8608:C``).
+_CLI_ROADS = {"step": "paper_step", "bump": "paper_bump"}
 
 
 class _Parser(argparse.ArgumentParser):
@@ -39,20 +49,63 @@ def _one_line(error):
 
 
 def _check_output_directory(path, option):
-    """``path`` as a directory that exists or can be made; else a ``ValueError`` at once."""
+    """``path`` as a writable directory, made now if missing; else a ``ValueError`` at once."""
     directory = Path(path)
-    if directory.exists():
-        if not directory.is_dir():
-            raise ValueError(f"{option} {path}: exists and is not a directory")
-        if not os.access(directory, os.W_OK | os.X_OK):
-            raise ValueError(f"{option} {path}: the directory is not writable")
-        return directory
-    parent = directory.absolute().parent
-    while not parent.exists():
-        parent = parent.parent
-    if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
-        raise ValueError(f"{option} {path}: cannot create it in {parent}")
+    if directory.exists() and not directory.is_dir():
+        raise ValueError(f"{option} {path}: exists and is not a directory")
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=directory):       # what permissions do not tell
+            pass
+    except OSError as error:
+        verb = "cannot write into it" if directory.is_dir() else "cannot create it"
+        raise ValueError(f"{option} {path}: {verb} ({error.strerror or error})") from None
     return directory
+
+
+def _check_output_file(path, option):
+    """``path`` as a file of :data:`OUTPUT_FORMATS` that can be written; else a ``ValueError``."""
+    target = Path(path)
+    suffix = target.suffix.lower()
+    if suffix not in OUTPUT_FORMATS:
+        raise ValueError(f"{option} {path}: unknown format {suffix or '(no suffix)'!r}; the "
+                         f"suffix picks it: {', '.join(OUTPUT_FORMATS)}")
+    if suffix == ".parquet" and not any(importlib.util.find_spec(m)
+                                        for m in ("pyarrow", "fastparquet")):
+        raise ValueError(f"{option} {path}: Parquet needs pyarrow (pip install pyarrow)")
+    if target.is_dir():
+        raise ValueError(f"{option} {path}: is a directory")
+    existed = target.exists()
+    try:
+        with open(target, "a"):                          # creates nothing that stays
+            pass
+    except OSError as error:
+        raise ValueError(f"{option} {path}: cannot write it ({error.strerror or error})") \
+            from None
+    if not existed:
+        target.unlink()
+    return target
+
+
+def _parse_seeds(text):
+    """``"0-4"``, ``"3"`` or ``"0,2,5"`` as a list of seeds >= 0 (``ValueError`` otherwise)."""
+    seeds = []
+    for part in text.split(","):
+        low, dash, high = part.strip().partition("-")
+        try:
+            first = int(low)
+            last = int(high) if dash else first
+        except ValueError:
+            first = last = -1
+        if first < 0 or last < first:
+            raise ValueError(f"--seeds {text!r}: give integers >= 0 as '0-4', '3' or '0,2,5'")
+        seeds.extend(range(first, last + 1))
+    return list(dict.fromkeys(seeds))
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    """``warnings.showwarning`` of the command line: ``warning: <message>``, one line."""
+    print(f"warning: {_one_line(message)}", file=sys.stderr if file is None else file)
 
 
 def _check_runs(systems, road, duration, dt):
@@ -150,12 +203,40 @@ def _paper(args):
     return 0
 
 
+def _compare_road(args):
+    """``(road or description, speed, seeds)`` of ``mrcontrol compare``, checked."""
+    from .studies.builders import ROAD_KINDS, road_description
+
+    description = road_description(_CLI_ROADS.get(args.road, args.road), "--road")
+    kind = ROAD_KINDS.get(description.get("kind"))
+    if kind is None:
+        raise ValueError(f"--road {args.road!r}: unknown road kind; kinds are "
+                         f"{', '.join(ROAD_KINDS)}")
+    for option, value, applies in (("--speed", args.speed, kind.speed),
+                                   ("--seeds", args.seeds, kind.random)):
+        if value is not None and not applies:
+            raise ValueError(f"{option}: --road {args.road} (kind {description['kind']!r}) "
+                             f"takes no {option[2:]}")
+    seeds = _parse_seeds(args.seeds or "0") if kind.random else [None]
+    return description, args.speed, seeds
+
+
+def _write_table(frame, path):
+    suffix = path.suffix.lower()
+    if suffix == ".csv":
+        frame.to_csv(path, index=False)
+    elif suffix == ".parquet":
+        frame.to_parquet(path, index=False)
+    else:
+        frame.to_json(path, orient="records", indent=2)
+
+
 def _compare(args):
     from .controllers.registry import CONTROLLERS, make_controller
     from .damper.choi import ChoiPolynomialDamper
     from .loop.closedloop import closed_loop
     from .metrics.registry import get_metric
-    from .paper.scenario import PAPER_DT, paper_bump, paper_damper, paper_step
+    from .paper.scenario import PAPER_DT, paper_damper
     from .studies.comparison import compare
 
     names = [n.strip() for n in args.controllers.split(",") if n.strip()]
@@ -176,16 +257,33 @@ def _compare(args):
             except ValueError as error:
                 raise ValueError(f"--metrics: {str(error).removeprefix('name: ')}") from None
         metrics = {"metrics": chosen}
+    output = _check_output_file(args.output, "--output") if args.output else None
+    if output is not None:
+        import pandas as pd
+    description, speed, seeds = _compare_road(args)
     damper = paper_damper() if args.damper == "paper" else ChoiPolynomialDamper()
-    road = {"step": paper_step, "bump": paper_bump}[args.road]()
     controllers = {name: make_controller(name) for name in names}
     if "passive" not in controllers:             # compare() adds the baseline
         controllers = {"passive": None, **controllers}
+    from .studies.comparison_table import check_road_excites, described_road
+
+    road, _ = described_road(description, speed, seeds[0])
+    check_road_excites(road, args.duration, PAPER_DT)
     _check_runs([closed_loop(c, damper=damper) for c in controllers.values()], road,
                 args.duration, PAPER_DT)
     _print_setup(damper, controllers, args.json)
-    result = compare(names, road, args.duration, dt=PAPER_DT, damper=damper, **metrics)
-    print(result.to_json(indent=2) if args.json else result)
+    results = [compare(names, description, args.duration, dt=PAPER_DT, damper=damper,
+                       engine=args.engine, speed=speed, seed=seed, **metrics)
+               for seed in seeds]
+    if args.json:
+        print(results[0].to_json(indent=2) if len(results) == 1 else json.dumps(
+            [{"seed": seed, **r.to_dict()} for seed, r in zip(seeds, results)], indent=2))
+    else:
+        for result in results:
+            print(result)
+    if output is not None:
+        _write_table(pd.concat([r.to_pandas() for r in results], ignore_index=True), output)
+        print(f"wrote {output}", file=sys.stderr)
     return 0
 
 
@@ -204,6 +302,7 @@ def _parser():
     from . import __version__
     from .controllers.registry import CONTROLLERS
     from .paper.designs import TUNING_SETUPS
+    from .studies.builders import ROAD_KINDS
     from .studies.run import add_study_parser
 
     parser = _Parser(prog="mrcontrol",
@@ -214,21 +313,31 @@ def _parser():
     paper.add_argument("--json", action="store_true", help="print the table as JSON")
     paper.add_argument("--plots", metavar="DIR", help="write PNG figures into DIR")
     paper.set_defaults(func=_paper)
-    cmp = sub.add_parser("compare", help="compare controllers on the paper's step or bump")
+    cmp = sub.add_parser("compare", help="compare controllers on one road")
     cmp.add_argument("--controllers", default=",".join(CONTROLLERS),
                      help="comma-separated names (default: all): " + ", ".join(CONTROLLERS))
-    cmp.add_argument("--road", choices=("step", "bump"), default="step")
+    cmp.add_argument("--road", default="step",
+                     help="'step' or 'bump' (the paper's, default 'step'), or a road of a "
+                          "study: a kind (" + ", ".join(ROAD_KINDS) + "), 'iso8608:C' or "
+                          "an ISO 8608 class ('C')")
+    cmp.add_argument("--speed", type=float, help="speed (m/s) of a road driven at one "
+                     "(iso8608, bump_train, ...; default 20)")
+    cmp.add_argument("--seeds", metavar="SEEDS", help="seeds of a random road: '0-4', '3' or "
+                     "'0,2,5' (default 0); one comparison each")
     cmp.add_argument("--duration", type=float, default=4.0, help="simulated time (s)")
+    cmp.add_argument("--engine", choices=("numpy", "jax", "python-control"),
+                     help="simulation engine (default: the fastest available)")
     cmp.add_argument("--damper", choices=DAMPERS, default="default",
-                     help="'default': ChoiPolynomialDamper(), the default damper of "
-                          "mrcontrol.compare() and closed_loop(); 'paper': "
-                          "mrcontrol.paper.paper_damper(), which reproduces Table 3 (as "
-                          "'mrcontrol paper' does); 'viscous': same as 'default'")
+                     help="'default' (or its earlier name 'viscous'): ChoiPolynomialDamper(), "
+                          "as in mrcontrol.compare(); 'paper': the damper that reproduces "
+                          "Table 3 (mrcontrol.paper.paper_damper())")
     cmp.add_argument("--metrics", metavar="NAMES",
                      help="comma-separated metric names of the registry (mrcontrol.METRICS), "
                           "e.g. 'rms:a_p,a_w,tyre_load_ratio'; default: those of "
                           "mrcontrol.compare()")
     cmp.add_argument("--json", action="store_true", help="print the table as JSON")
+    cmp.add_argument("--output", metavar="FILE", help="write the tidy table (one row per "
+                     "controller and seed) to FILE: .csv, .parquet or .json")
     cmp.set_defaults(func=_compare)
     tune = sub.add_parser("tune", help="tune a controller on the paper's car and step")
     tune.add_argument("controller", choices=sorted(TUNING_SETUPS))
@@ -253,7 +362,9 @@ def main(argv=None):
     """
     args = _parser().parse_args(argv)
     try:
-        return args.func(args)
+        with warnings.catch_warnings():          # restores showwarning afterwards
+            warnings.showwarning = _show_warning
+            return args.func(args)
     except (ValueError, TypeError, OSError) as error:
         print(f"mrcontrol {args.command}: {_one_line(error)}", file=sys.stderr)
         return 2

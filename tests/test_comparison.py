@@ -171,8 +171,9 @@ def test_a_zero_baseline_gives_no_percentage():
 def test_compare_on_roads_tabulates_classes_and_speeds():
     with pytest.warns(UserWarning, match="passive .* on class E at 30 m/s"):
         frame = mrcontrol.compare_on_roads(["passive"], ("A", "E"), (10, 30), 2.6)
-    assert list(frame.columns) == ["controller", "road_class", "speed", "seed",
+    assert list(frame.columns) == ["controller", "road", "road_class", "speed", "seed",
                                    "a_w", "vdv", "tyre_load_ratio", "tyre_off_ground_time"]
+    assert frame.attrs["units"]["a_w"] == "m/s^2" and set(frame["road"]) == {"ISO A", "ISO E"}
     assert len(frame) == 4 and set(frame["road_class"]) == {"A", "E"}
     a = frame[frame.road_class == "A"].reset_index()
     e = frame[frame.road_class == "E"].reset_index()
@@ -198,3 +199,76 @@ def test_compare_on_roads_bad_input():
         mrcontrol.compare_on_roads(["passive"], metrics={"a": ("a_p", "rms")})
     with pytest.raises(ValueError, match="must not be empty"):
         mrcontrol.compare_on_roads(["passive"], (), (10,), 2.6)
+
+
+def test_to_pandas_is_tidy_with_the_units_in_attrs(result, tmp_path):
+    pd = pytest.importorskip("pandas")
+    frame = result.to_pandas()
+    assert list(frame.columns) == ["controller", "road", "road_class", "speed", "seed",
+                                   *result.table.metrics]
+    assert list(frame["controller"]) == result.table.columns
+    assert frame.loc[1, "rms:a_p"] == result.table.values["skyhook"]["rms:a_p"]
+    assert frame.attrs["metrics"] == result.table.metrics
+    assert frame.attrs["units"]["rms:a_p"] == "m/s^2"
+    assert frame.attrs["units"]["tyre_off_ground_time"] == "s"
+    # a step is neither an ISO road, driven at a speed, nor random: missing data
+    assert set(frame["road"]) == {"step"} and frame["road_class"].isna().all()
+    assert frame["speed"].isna().all() and frame["seed"].isna().all()
+    result.to_csv(tmp_path / "t.csv")
+    back = pd.read_csv(tmp_path / "t.csv")
+    assert list(back.columns) == list(frame.columns)
+    assert np.allclose(back["rms:a_p"], frame["rms:a_p"], rtol=1e-12)
+
+
+def test_compare_on_a_named_road_matches_compare_on_roads():
+    pytest.importorskip("pandas")
+    names = ["rms:a_p", "tyre_load_ratio"]
+    road = {"kind": "iso8608", "class": "C", "length": 20.0 * 0.3}   # as compare_on_roads
+    one = compare(["skyhook"], road, 0.3, speed=20.0, seed=3, engine="numpy", metrics=names)
+    grid = mrcontrol.compare_on_roads(["passive", "skyhook"], "C", [20.0], 0.3, seeds=[3],
+                                      engine="numpy", metrics=names)
+    frame = one.to_pandas()
+    assert list(frame.columns) == list(grid.columns)
+    assert frame.attrs == grid.attrs
+    for column in ("controller", "road", "road_class", "speed", "seed"):
+        assert list(frame[column]) == list(grid[column]), column
+    assert np.allclose(frame[names], grid[names], rtol=1e-9)
+
+
+def test_roads_by_short_name():
+    from mrcontrol.studies.builders import road_description
+
+    iso_c = {"kind": "iso8608", "class": "C"}
+    assert road_description("C") == road_description("iso8608:c") == iso_c
+    assert road_description("step") == {"kind": "step"}
+    assert road_description(iso_c) == iso_c and road_description(iso_c) is not iso_c
+    for bad, words in [("Z", "road kinds are iso8608, step.*ISO 8608 class is one of A, B"),
+                       ("step:3", "unknown road 'step:3'"),
+                       ("iso8608:Q", "ISO 8608 class must be one of")]:
+        with pytest.raises(ValueError, match=words):
+            road_description(bad)
+    with pytest.raises(TypeError, match="road must be a road name"):
+        road_description(3)
+    spec = mrcontrol.StudySpec(controllers=["passive"], roads=["C", "iso8608:B", "step"],
+                               duration=1.0)
+    assert [(r.label, r.kind) for r in spec.roads] == [
+        ("ISO C", "iso8608"), ("ISO B", "iso8608"), ("step", "step")]
+    with pytest.raises(ValueError, match=r"roads\[0\]: unknown road 'Q1'"):
+        mrcontrol.StudySpec(controllers=["passive"], roads=["Q1"], duration=1.0)
+
+
+def test_compare_refuses_a_duration_before_the_road_and_stray_arguments():
+    late = mrcontrol.step(0.1, t0=0.5)
+    with pytest.raises(ValueError, match=r"duration 0.2 s ends before the road excites the "
+                                         r"car.*\[0, 0.2\] s \(it starts at t = 0.5 s\)"):
+        compare(["skyhook"], late, 0.2)
+    with pytest.raises(ValueError, match="duration 1 s ends before.*flat"):
+        compare(["skyhook"], mrcontrol.step(0.0), 1.0)
+    with pytest.raises(ValueError, match="speed: only a road description"):
+        compare(["skyhook"], late, 1.0, speed=20.0)
+    with pytest.raises(ValueError, match="seed: a 'step' road does not take a seed"):
+        compare(["skyhook"], "step", 1.0, seed=2)
+    with pytest.raises(ValueError, match="unknown road 'Z'.*iso8608:<class>"):
+        compare(["skyhook"], "Z", 1.0)
+    with pytest.raises(ValueError, match="speed must be > 0"):
+        compare(["skyhook"], "C", 1.0, speed=0.0)

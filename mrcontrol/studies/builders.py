@@ -2,7 +2,8 @@
 
 :data:`ROAD_KINDS` maps a road kind to its factory and options, and tells
 whether the kind is driven at a speed (``speed``) and is random
-(``random``: it takes the seed); :data:`DAMPER_KINDS` and
+(``random``: it takes the seed). :func:`road_description` reads the short
+names of roads (``"step"``, ``"iso8608:C"``, ``"C"``). :data:`DAMPER_KINDS` and
 :data:`DISTRIBUTIONS` do the same for the damper and parameter draws. A
 worker calls :func:`build_loop` and :func:`build_road` on the plain data it
 received; nothing built here is ever pickled.
@@ -20,7 +21,7 @@ import numpy as np
 from ..blocks.checks import block_name, choice, real
 
 __all__ = ["ROAD_KINDS", "DAMPER_KINDS", "DISTRIBUTIONS", "RoadKind", "register_road_kind",
-           "register_damper_kind", "build_road",
+           "register_damper_kind", "road_description", "build_road",
            "build_loop", "build_controller", "controller_loops", "draw_parameter",
            "check_road_options", "check_damper"]
 
@@ -41,12 +42,16 @@ class RoadKind:
         Options that must be given.
     optional : tuple of str
         Options that may be given.
+    short : str or None
+        The option that a short name ``"kind:VALUE"`` sets (``"class"`` for
+        ``"iso8608:C"``); ``None``: the kind has no such short form.
 
     Raises
     ------
     TypeError
         If ``factory`` is not callable, ``speed`` or ``random`` is not a
-        bool, or ``required`` or ``optional`` is not a tuple of strings.
+        bool, ``required`` or ``optional`` is not a tuple of strings, or
+        ``short`` is not one of its options.
     """
 
     factory: object
@@ -54,6 +59,7 @@ class RoadKind:
     random: bool
     required: tuple = ()
     optional: tuple = ()
+    short: str | None = None
 
     def __post_init__(self):
         if not callable(self.factory):
@@ -66,6 +72,9 @@ class RoadKind:
             value = getattr(self, name)
             if not isinstance(value, tuple) or not all(isinstance(v, str) for v in value):
                 raise TypeError(f"{name} must be a tuple of option names, got {value!r}")
+        if self.short is not None and self.short not in (*self.required, *self.optional):
+            raise TypeError(f"short must be None or one of the options "
+                            f"{(*self.required, *self.optional)}, got {self.short!r}")
 
 
 def _iso(speed, seed, **o):
@@ -102,7 +111,7 @@ def _driven(name):
 #: Road kinds of a study: kind -> :class:`RoadKind`.
 ROAD_KINDS = {
     "iso8608": RoadKind(_iso, True, True, ("class",),
-                        ("length", "n_min", "n_max", "waviness", "zero_start")),
+                        ("length", "n_min", "n_max", "waviness", "zero_start"), "class"),
     "step": RoadKind(_fixed("step"), False, False, (), ("height", "t0")),
     "bump": RoadKind(_driven("bump"), True, False, (), ("height", "length", "t0")),
     "bump_train": RoadKind(_driven("bump_train"), True, False, (),
@@ -173,6 +182,72 @@ def register_damper_kind(name, factory):
     DAMPER_KINDS[name] = factory
 
 
+def _iso_classes():
+    from ..roads.iso8608 import ISO8608_CLASSES
+
+    return tuple(ISO8608_CLASSES)
+
+
+def _known_roads():
+    """Words for the road names :func:`road_description` accepts."""
+    shorts = [f"{name}:<{kind.short}>" for name, kind in ROAD_KINDS.items() if kind.short]
+    return (f"road kinds are {', '.join(ROAD_KINDS)}; short forms {', '.join(shorts)}; "
+            f"a bare ISO 8608 class is one of {', '.join(_iso_classes())} "
+            "(e.g. 'C', the same as 'iso8608:C')")
+
+
+def road_description(value, where="road"):
+    """A road description ``{"kind": ..., **options}`` from a short name or a dict.
+
+    Short names: a kind of :data:`ROAD_KINDS` (``"step"``), ``"kind:VALUE"``
+    for a kind with a short option (``"iso8608:C"``), or an ISO 8608 class
+    alone (``"C"``). A dict is returned as a copy; its options are checked
+    where it is built (:func:`check_road_options`).
+
+    Parameters
+    ----------
+    value : str or dict
+        The road's name or description.
+    where : str, optional
+        Name of the argument, for error messages.
+
+    Returns
+    -------
+    dict
+
+    Raises
+    ------
+    ValueError
+        For an unknown name or class (the message lists kinds and classes).
+    TypeError
+        If ``value`` is neither a string nor a dict.
+
+    Examples
+    --------
+    >>> road_description("iso8608:c") == road_description("C")
+    True
+    >>> road_description("C")
+    {'kind': 'iso8608', 'class': 'C'}
+    """
+    if isinstance(value, dict):
+        return dict(value)
+    if not isinstance(value, str):
+        raise TypeError(f"{where} must be a road name such as 'iso8608:C' or a description "
+                        f"{{'kind': ...}}, got {type(value).__name__}")
+    name, colon, option = (part.strip() for part in value.partition(":"))
+    if not colon and name in ROAD_KINDS:
+        return {"kind": name}
+    if not colon and name.upper() in _iso_classes():
+        return {"kind": "iso8608", "class": name.upper()}
+    kind = ROAD_KINDS.get(name)
+    if kind is None or not colon or kind.short is None or not option:
+        raise ValueError(f"{where}: unknown road {value!r}; {_known_roads()}")
+    if name == "iso8608":
+        option = choice(option.upper(), f"{where} {value!r}: the ISO 8608 class",
+                        _iso_classes())
+    return {"kind": name, kind.short: option}
+
+
 def _options(spec, where):
     kind = ROAD_KINDS[spec.kind]
     options = spec.options.to_dict()
@@ -206,9 +281,7 @@ def check_road_options(spec, speed, where="road"):
     """
     options = _options(spec, where)
     if spec.kind == "iso8608":
-        from ..roads.iso8608 import ISO8608_CLASSES
-
-        choice(options["class"], f"{where}['class']", tuple(ISO8608_CLASSES))
+        choice(options["class"], f"{where}['class']", _iso_classes())
     try:
         ROAD_KINDS[spec.kind].factory(speed, 0, **options)
     except (TypeError, ValueError) as error:

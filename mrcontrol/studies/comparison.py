@@ -2,6 +2,8 @@
 
 Metrics are asked for by the names of the metric registry (``"rms:a_p"``,
 ``"a_w"``, ``"tyre_load_ratio"``; see :func:`mrcontrol.evaluate_metric`).
+Both give tidy tables of one layout (:mod:`mrcontrol.studies.comparison_table`):
+:meth:`Comparison.to_pandas` and the frame of :func:`compare_on_roads`.
 Tyre lift-off is never silent: every comparison measures the time each
 controller's tyre spends off the ground and warns, naming the controllers,
 when it is not zero.
@@ -10,7 +12,6 @@ when it is not zero.
 from __future__ import annotations
 
 import itertools
-import math
 import warnings
 
 import control
@@ -21,43 +22,26 @@ from ..controllers import CONTROLLERS
 from ..engine.batch import simulate_batch
 from ..engine.simulation import simulate
 from ..loop.closedloop import closed_loops
-from ..metrics.basic import PerformanceTable, improvement_percent
+from ..metrics.basic import PerformanceTable
 from ..metrics.registry import evaluate_metric, get_metric
 from ..metrics.roadholding import static_tyre_load, tyre_load_ratio, tyre_off_ground_time
 from ..model.params import QuarterCarParams
 from ..roads.iso8608 import iso8608_road
 from ..roads.profiles import check_road
 from .comparison_plots import plot_comparison, plot_improvements
+from .comparison_table import (
+    _Table,
+    check_road_excites,
+    described_road,
+    road_scenario,
+    tidy_frame,
+)
 
 __all__ = ["Comparison", "compare", "compare_on_roads"]
 
 #: Registered metrics that depend on the car's static load.
 _LOAD_METRICS = {"tyre_load_ratio": tyre_load_ratio,
                  "tyre_off_ground_time": tyre_off_ground_time}
-
-
-class _Table(PerformanceTable):
-    """A :class:`PerformanceTable` whose changes are ``nan`` against a zero baseline.
-
-    A time off the ground is often zero for the baseline: the change of a
-    zero against a zero is 0 %, of anything else against a zero ``nan``
-    (``None`` in :meth:`to_dict`, so the JSON stays standard).
-    """
-
-    def improvement(self, column):
-        if self.baseline is None or column not in self.values:
-            return super().improvement(column)      # raises the usual errors
-        base, values = self.values[self.baseline], self.values[column]
-        return {m: (0.0 if values[m] == 0 else math.nan) if base[m] == 0
-                else improvement_percent(values[m], base[m]) for m in self.metrics}
-
-    def to_dict(self):
-        out = super().to_dict()
-        if out["improvement_percent"] is not None:
-            out["improvement_percent"] = {
-                c: {m: None if math.isnan(v) else v for m, v in changes.items()}
-                for c, changes in out["improvement_percent"].items()}
-        return out
 
 
 class Comparison:
@@ -76,6 +60,10 @@ class Comparison:
         Time (s) each controller's tyre spent off the ground
         (:func:`mrcontrol.metrics.tyre_off_ground_time`); empty if the systems have
         no ``tyre_force`` output.
+    scenario : dict
+        The road's columns of :meth:`to_pandas`: ``road`` (its name),
+        ``road_class``, ``speed`` (m/s) and ``seed``; by default read from
+        ``road`` (:func:`mrcontrol.studies.comparison_table.road_scenario`).
 
     Raises
     ------
@@ -84,7 +72,9 @@ class Comparison:
         dict of :class:`control.TimeResponseData` by name, ``road`` not a
         road (a callable of time) or ``off_ground`` not a dict by name.
     ValueError
-        If a time off the ground is negative or not finite.
+        If a time off the ground is negative or not finite, or ``scenario``
+        does not have exactly the keys ``road``, ``road_class``, ``speed``
+        and ``seed``.
 
     Notes
     -----
@@ -92,7 +82,7 @@ class Comparison:
     :meth:`plot_improvements`.
     """
 
-    def __init__(self, table, responses, road, off_ground=None):
+    def __init__(self, table, responses, road, off_ground=None, scenario=None):
         if not isinstance(table, PerformanceTable):
             raise TypeError(f"table must be a PerformanceTable, got {type(table).__name__}")
         responses = mapping(responses, "responses")
@@ -108,6 +98,12 @@ class Comparison:
         self.road = check_road(road)
         self.off_ground = {k: real(t, f"off_ground[{k!r}]", low=0.0)
                            for k, t in off_ground.items()}
+        default = road_scenario(self.road)
+        scenario = mapping(default if scenario is None else scenario, "scenario")
+        if set(scenario) != set(default):
+            raise ValueError(f"scenario must have the keys {', '.join(default)}, got "
+                             f"{', '.join(map(str, scenario)) or 'none'}")
+        self.scenario = scenario
 
     def plot(self, signals=("x_r", "a_p", "x_p"), **kwargs):
         """Overlay the time histories: :func:`plot_comparison`."""
@@ -128,6 +124,38 @@ class Comparison:
     def to_json(self, **kwargs):
         """The table as JSON text (``kwargs`` go to :func:`json.dumps`)."""
         return self.table.to_json(**kwargs)
+
+    def to_pandas(self):
+        """The metrics as a tidy :class:`pandas.DataFrame`, one row per controller.
+
+        The layout of :func:`compare_on_roads`: columns ``controller``,
+        ``road``, ``road_class``, ``speed``, ``seed`` (:attr:`scenario`),
+        then one column per metric, named as in the registry; the units
+        are in ``frame.attrs["units"]`` (``{metric: unit}``). Tables of
+        several roads or seeds are joined with :func:`pandas.concat`.
+
+        Returns
+        -------
+        pandas.DataFrame
+
+        Raises
+        ------
+        ImportError
+            If pandas is not installed (``pip install mrcontrol[study]``).
+        """
+        names = self.table.columns
+        columns = {"controller": names,
+                   **{k: [v] * len(names) for k, v in self.scenario.items()},
+                   **{m: [self.table.values[c][m] for c in names] for m in self.table.metrics}}
+        return tidy_frame(columns, self.table.metrics)
+
+    def to_csv(self, path, **kwargs):
+        """Write :meth:`to_pandas` as CSV (without the index; ``kwargs`` to ``to_csv``)."""
+        self.to_pandas().to_csv(path, **{"index": False, **kwargs})
+
+    def to_parquet(self, path, **kwargs):
+        """Write :meth:`to_pandas` as Parquet (needs ``pyarrow``; ``kwargs`` to ``to_parquet``)."""
+        self.to_pandas().to_parquet(path, **{"index": False, **kwargs})
 
     def __str__(self):
         return str(self.table)
@@ -207,7 +235,7 @@ def compare(controllers, road, duration, *, baseline="passive",
                      "rms:suspension_travel", "rms:tyre_force", "peak:a_p",
                      "peak:suspension_travel", "tyre_off_ground_time"), damper=None,
             car=None, params=None, engine=None, dt=1e-3, solve_ivp_kwargs=None,
-            **loop_options):
+            speed=None, seed=None, **loop_options):
     """Simulate several controllers on the same road and tabulate their metrics.
 
     Parameters
@@ -217,10 +245,13 @@ def compare(controllers, road, duration, *, baseline="passive",
         ``{name: controller}`` where a controller is a block (wired with
         :func:`mrcontrol.closed_loop`), ``None`` (the passive car), a name, or
         an already wired system with input ``x_r``.
-    road : Road or callable
-        The road, e.g. :func:`mrcontrol.paper_step`.
+    road : Road, callable, str or dict
+        The road, e.g. :func:`mrcontrol.paper_step`, or its description
+        as in a study (:func:`mrcontrol.studies.builders.road_description`):
+        ``"iso8608:C"`` (or ``"C"``), ``"step"``, ``"paper_bump"``, or a
+        dict ``{"kind": "iso8608", "class": "C", "length": 100.0}``.
     duration : float
-        Simulated time (s).
+        Simulated time (s); the road must leave zero before it ends.
     baseline : str or None, optional
         Name of the controller the others are compared with (default
         ``"passive"``); it is added if missing and a known name.
@@ -248,6 +279,10 @@ def compare(controllers, road, duration, *, baseline="passive",
         Output sample period (s).
     solve_ivp_kwargs : dict, optional
         Solver options for the python-control engine.
+    speed : float, optional
+        Speed (m/s) of a described road driven at a speed (default 20).
+    seed : int, optional
+        Seed of a described random road (default 0).
     **loop_options
         Passed to :func:`mrcontrol.closed_loop`.
 
@@ -259,9 +294,11 @@ def compare(controllers, road, duration, *, baseline="passive",
     Raises
     ------
     ValueError
-        If a controller or metric name is unknown (the message lists them),
-        the baseline is not among the controllers, or the road or duration
-        is invalid.
+        If a controller, metric or road name is unknown (the message lists
+        them), the baseline is not among the controllers, the road or
+        duration is invalid, the road is zero over ``[0, duration]`` (the
+        message says when it starts), or ``speed`` or ``seed`` is given
+        for a road that does not take it.
 
     Warns
     -----
@@ -277,7 +314,8 @@ def compare(controllers, road, duration, *, baseline="passive",
     >>> sorted(result.responses)
     ['passive', 'skyhook_on_off']
     """
-    road = check_road(road)
+    road, label = described_road(road, speed, seed)
+    check_road_excites(road, duration, dt)
     specs = _metric_specs(metrics)
     if isinstance(controllers, str):
         controllers = [controllers]
@@ -310,7 +348,7 @@ def compare(controllers, road, duration, *, baseline="passive",
                    loop_options)
     table = _Table(values, baseline=baseline, labels=dict(specs),
                    title=f"Comparison on {road!r}, {duration:g} s")
-    return Comparison(table, responses, road, off_ground)
+    return Comparison(table, responses, road, off_ground, road_scenario(road, label))
 
 
 def compare_on_roads(controllers, road_classes=("A", "B", "C", "D", "E"), speeds=(10, 20, 30),
@@ -364,8 +402,10 @@ def compare_on_roads(controllers, road_classes=("A", "B", "C", "D", "E"), speeds
     Returns
     -------
     pandas.DataFrame or dict of numpy.ndarray
-        One row per controller and scenario; columns ``controller``,
-        ``road_class``, ``speed``, ``seed`` and one per metric. Average the
+        One row per controller and scenario, the layout of
+        :meth:`Comparison.to_pandas`: columns ``controller``, ``road``
+        (``"ISO C"``), ``road_class``, ``speed``, ``seed`` and one per
+        metric, with the units in ``frame.attrs["units"]``. Average the
         seeds with ``frame.groupby(["controller", "road_class",
         "speed"]).mean(numeric_only=True)``.
 
@@ -392,7 +432,7 @@ def compare_on_roads(controllers, road_classes=("A", "B", "C", "D", "E"), speeds
     specs = _metric_specs(metrics)
     if as_frame is not False:
         try:
-            import pandas
+            import pandas  # noqa: F401  (tidy_frame needs it)
         except ImportError:
             if as_frame:
                 raise
@@ -402,7 +442,7 @@ def compare_on_roads(controllers, road_classes=("A", "B", "C", "D", "E"), speeds
     systems = closed_loops(controllers, damper=damper, car=car, **loop_options)
     _check_signals(specs, systems)
     load = _static_load(car, params)
-    columns = {"controller": [], "road_class": [], "speed": [], "seed": [],
+    columns = {"controller": [], "road": [], "road_class": [], "speed": [], "seed": [],
                **{name: [] for name, _ in specs}}
     lifts = {}
     for name, system in systems.items():
@@ -419,8 +459,9 @@ def compare_on_roads(controllers, road_classes=("A", "B", "C", "D", "E"), speeds
                 c, v, _ = scenarios[int(np.argmax(off))]
                 lifts[name] = f"{off.max() * 1e3:.0f} ms on class {c} at {v:g} m/s"
         columns["controller"].append([name] * len(roads))
+        columns["road"].append([f"ISO {c}" for c, _, _ in scenarios])
         for k, column in enumerate(("road_class", "speed", "seed")):
             columns[column].append([scenario[k] for scenario in scenarios])
     _warn_lift_off(lifts, loop_options)
     table = {key: np.concatenate(parts) for key, parts in columns.items()}
-    return pandas.DataFrame(table) if as_frame is not False else table
+    return tidy_frame(table, [n for n, _ in specs]) if as_frame is not False else table

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..blocks.checks import choice, integer, real
-from .builders import DAMPER_KINDS, DISTRIBUTIONS, ROAD_KINDS
+from .builders import DAMPER_KINDS, DISTRIBUTIONS, ROAD_KINDS, road_description
 
 __all__ = ["Options", "ControllerSpec", "RoadSpec", "ParamSpec", "freeze", "thaw",
            "normalise_controllers", "normalise_roads", "normalise_params", "normalise_seeds",
@@ -167,7 +167,7 @@ def normalise_roads(value):
         if isinstance(item, RoadSpec):
             out.append(item)
             continue
-        item = {"kind": item} if isinstance(item, str) else _table(item, where)
+        item = road_description(item, where) if isinstance(item, str) else _table(item, where)
         kind = choice(item.pop("kind", None), f"{where}['kind']", tuple(ROAD_KINDS))
         if "road_class" in item:
             item["class"] = item.pop("road_class")
