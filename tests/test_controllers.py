@@ -191,3 +191,43 @@ def test_interconnect_never_reports_an_algebraic_loop_with_acceleration_feedback
     true = np.asarray(resp.outputs["a_s"])
     assert np.sqrt(np.mean((measured - true) ** 2)) < 0.1 * np.sqrt(np.mean(true ** 2))
     assert np.asarray(resp.outputs["i_cmd"]).max() > 1.0
+
+
+def test_a_controller_name_builds_the_loop_its_block_does():
+    # A registry name goes wherever a controller goes: closed_loop, closed_loops,
+    # the paper's loop; the responses equal those of the block itself.
+    road = mrcontrol.step(0.1, 0.02)
+
+    def response(loop):
+        return simulate(loop, road, 0.1, engine="numpy").outputs
+
+    expected = response(closed_loop(skyhook()))
+    for loop in (closed_loop("skyhook"), mrcontrol.loop.closed_loops("skyhook")["skyhook"]):
+        np.testing.assert_array_equal(response(loop), expected)
+    np.testing.assert_array_equal(response(mrcontrol.paper_closed_loop("skyhook")),
+                                  response(mrcontrol.paper_closed_loop(skyhook())))
+    assert closed_loop("skyhook").params == closed_loop(skyhook()).params
+
+
+@pytest.mark.parametrize("build", [
+    lambda: closed_loop("skyhok"),
+    lambda: mrcontrol.loop.closed_loops(["skyhook", "skyhok"]),
+    lambda: mrcontrol.loop.closed_loops({"mine": "skyhok"}),
+], ids=["closed_loop", "closed_loops", "closed_loops_dict"])
+def test_a_misspelled_controller_name_lists_the_known_ones(build):
+    with pytest.raises(ValueError, match="unknown controller 'skyhok'; available controllers "
+                                         "are passive, .*, skyhook, .*lqr_dyke"):
+        build()
+
+
+@pytest.mark.parametrize("controller", [skyhook(), add_controller(), None, "skyhook"],
+                         ids=["unfiltered", "filtered", "passive", "name"])
+@pytest.mark.parametrize("bandwidth, error", [(-1.0, ValueError), (0.0, ValueError),
+                                              (np.inf, ValueError), (np.nan, ValueError),
+                                              (None, TypeError), ("100", TypeError)])
+def test_sensor_bandwidth_is_checked_whatever_the_controller_reads(controller, bandwidth,
+                                                                    error):
+    # One rule: a bandwidth is finite and > 0 even where no signal is filtered.
+    with pytest.raises(error, match="sensor_bandwidth"):
+        closed_loop(controller, sensor_bandwidth=bandwidth)
+    assert closed_loop(controller, sensor_bandwidth=50.0).input_labels == ["x_r"]

@@ -68,6 +68,7 @@ keys) and reads its own with :meth:`ParameterKeys.values`.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import partial
 
 import control
 import numpy as np
@@ -254,25 +255,23 @@ def stack_rows(rows):
     return xp.stack(xp.broadcast_arrays(*(xp.asarray(r) for r in rows)))
 
 
-def _stacked(function):
-    if function is None:
-        return None
-
-    def stacked(t, x, u, params):
-        return stack_rows(function(t, x, u, params))
-
-    return stacked
+def _stacked(function, t, x, u, params):
+    """``function``'s rows stacked (``partial(_stacked, f)``: a block function that pickles)."""
+    return stack_rows(function(t, x, u, params))
 
 
-def _own_parameters(function, keys):
-    """``function`` called with the block's own parameters by short name."""
-    if function is None:
-        return None
+def _own_parameters(function, keys, t, x, u, params):
+    """``function`` called with the block's own parameters by short name (see ``_stacked``)."""
+    return function(t, x, u, keys.values(params))
 
-    def with_own_parameters(t, x, u, params):
-        return function(t, x, u, keys.values(params))
 
-    return with_own_parameters
+def _no_update(t, x, u, params):
+    """The update function of a block without states (python-control's is a lambda)."""
+    return np.zeros(0)
+
+
+def _remake(arguments, name):
+    return make_block(**arguments, name=name)
 
 
 def make_block(updfcn, outfcn, *, inputs, outputs, states=(), name, params=None,
@@ -390,9 +389,7 @@ def make_block(updfcn, outfcn, *, inputs, outputs, states=(), name, params=None,
                          states=states, params=params, feedthrough=feedthrough,
                          param_ranges=param_ranges, array_api=array_api, key=key, site=site,
                          max_step=max_step, rows=rows, derivative_outputs=derivative_outputs)
-
-        def rebuild(new):
-            return make_block(**arguments, name=new)
+        rebuild = partial(_remake, arguments)
 
     keys = ParameterKeys(name, dict(params or {})) if own else params
     unknown = [short for short in (param_ranges or {}) if short not in keys.keys]
@@ -402,7 +399,8 @@ def make_block(updfcn, outfcn, *, inputs, outputs, states=(), name, params=None,
     if own and keys.keys:
         if key is None:     # the functions as written identify the block, not the wrappers
             key = ("functions", updfcn, outfcn)
-        updfcn, outfcn = _own_parameters(updfcn, keys), _own_parameters(outfcn, keys)
+        updfcn, outfcn = (None if f is None else partial(_own_parameters, f, keys)
+                          for f in (updfcn, outfcn))
     if derivative_outputs is not None:
         derivative_outputs = tuple(derivative_outputs)
         unknown = [o for o in derivative_outputs if o not in outputs]
@@ -412,7 +410,7 @@ def make_block(updfcn, outfcn, *, inputs, outputs, states=(), name, params=None,
     update_rows = output_rows = None
     if rows:
         update_rows, output_rows = updfcn, outfcn
-        updfcn, outfcn = _stacked(updfcn), _stacked(outfcn)
+        updfcn, outfcn = (None if f is None else partial(_stacked, f) for f in (updfcn, outfcn))
     inputs, outputs, states = list(inputs), list(outputs), list(states)
     if feedthrough is not None:
         unknown = [o for o in feedthrough if o not in outputs]
@@ -423,6 +421,8 @@ def make_block(updfcn, outfcn, *, inputs, outputs, states=(), name, params=None,
     sys = control.nlsys(updfcn, outfcn, inputs=inputs, outputs=outputs,
                         states=states if states else None, name=name,
                         params=dict(keys.defaults))
+    if updfcn is None and not states:
+        sys.updfcn = _no_update     # python-control's own: a lambda, which does not pickle
     sys.mrcontrol = BlockInfo(feedthrough=feedthrough, array_api=array_api,
                               param_ranges=keys.ranges(dict(param_ranges or {})),
                               rebuild=rebuild, key=key, site=site, max_step=max_step,

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from functools import partial
+
 from ..blocks.checks import real
 from ..blocks.declaration import ParameterKeys, make_block, namespace
 
-__all__ = ["static_controller", "check_value"]
+__all__ = ["static_controller", "check_value", "rebuilt"]
 
 
 def check_value(value, name, *, low=None, high=None, low_open=False):
@@ -31,17 +33,23 @@ def static_controller(law, inputs, output, params, name, *, factory, arguments, 
     """
     inputs = list(inputs)
     keys = ParameterKeys(name, params)
-
-    def outfcn(t, x, u, p):
-        xp = namespace(x, u)
-        signals = {label: u[k] for k, label in enumerate(inputs)}
-        values = keys.values(p)
-        out = xp.asarray(law(signals, values))
-        batch = tuple(u.shape[1:])
-        return xp.reshape(xp.broadcast_to(out, batch), (1, *batch))
-
+    # partial of module-level functions, not closures: the block pickles
     return make_block(
-        None, outfcn, inputs=inputs, outputs=[output], name=name, params=keys,
+        None, partial(_static_output, law, tuple(inputs), keys), inputs=inputs,
+        outputs=[output], name=name, params=keys,
         feedthrough={output: tuple(inputs)}, param_ranges=ranges,
-        rebuild=lambda new: factory(**arguments, name=new),
+        rebuild=partial(rebuilt, factory, arguments),
         key=(factory.__module__, factory.__qualname__, *key), max_step=max_step)
+
+
+def rebuilt(factory, arguments, name):
+    """``factory(**arguments, name=name)``: a block's ``rebuild`` as a ``partial``."""
+    return factory(**arguments, name=name)
+
+
+def _static_output(law, inputs, keys, t, x, u, p):
+    xp = namespace(x, u)
+    signals = {label: u[k] for k, label in enumerate(inputs)}
+    out = xp.asarray(law(signals, keys.values(p)))
+    batch = tuple(u.shape[1:])
+    return xp.reshape(xp.broadcast_to(out, batch), (1, *batch))

@@ -15,6 +15,8 @@ References
 
 from __future__ import annotations
 
+from functools import partial
+
 import control
 import numpy as np
 
@@ -23,7 +25,7 @@ from ..blocks.declaration import ParameterKeys, make_block, namespace
 from ..model.params import QuarterCarParams
 from ..model.plant import passive_statespace
 from ..model.signals import SENSOR_SIGNALS, check_signal_names
-from ._block import check_value, static_controller
+from ._block import check_value, rebuilt, static_controller
 from .semiactive import _CURRENT_RANGES, _switch
 
 __all__ = ["pid_controller", "lqr_gains", "lqr_controller", "LQR_STATE_SIGNALS", "DYKE_STEP"]
@@ -78,28 +80,29 @@ def pid_controller(signal="v_s", kp=3000.0, ki=0.0, kd=0.0, derivative_tau=2e-3,
              "kd": check_value(kd, "kd")}
     tau = check_value(derivative_tau, "derivative_tau", low=0.0, low_open=True)
     keys = ParameterKeys(name, gains)
-
-    def updfcn(t, x, u, params):
-        xp = namespace(x, u)
-        valid = xp.isfinite(u[0])            # a dead sensor freezes the states
-        e = xp.where(valid, u[0], 0.0)
-        rates = (xp.where(valid, e, 0.0), xp.where(valid, (e - x[1]) / tau, 0.0))
-        return xp.stack(xp.broadcast_arrays(*rates))
-
-    def outfcn(t, x, u, params):
-        xp = namespace(x, u)
-        g = keys.values(params)
-        e = u[0]
-        force = g["kp"] * e + g["ki"] * x[0] + g["kd"] * (e - x[1]) / tau
-        return xp.stack([force])
-
     return make_block(
-        updfcn, outfcn, inputs=[signal], outputs=["F_desired"],
-        states=["integral", "filtered"], name=name, params=keys,
+        partial(_pid_rates, tau), partial(_pid_force, tau, keys), inputs=[signal],
+        outputs=["F_desired"], states=["integral", "filtered"], name=name, params=keys,
         feedthrough={"F_desired": (signal,)},
-        rebuild=lambda new: pid_controller(signal, *gains.values(), derivative_tau=tau,
-                                           name=new),
+        rebuild=partial(rebuilt, pid_controller, {"signal": signal, **gains,
+                                                  "derivative_tau": tau}),
         key=("pid", signal, tau), max_step=tau)
+
+
+def _pid_rates(tau, t, x, u, params):
+    xp = namespace(x, u)
+    valid = xp.isfinite(u[0])            # a dead sensor freezes the states
+    e = xp.where(valid, u[0], 0.0)
+    rates = (xp.where(valid, e, 0.0), xp.where(valid, (e - x[1]) / tau, 0.0))
+    return xp.stack(xp.broadcast_arrays(*rates))
+
+
+def _pid_force(tau, keys, t, x, u, params):
+    xp = namespace(x, u)
+    g = keys.values(params)
+    e = u[0]
+    force = g["kp"] * e + g["ki"] * x[0] + g["kd"] * (e - x[1]) / tau
+    return xp.stack([force])
 
 
 def _deflection_model(car):
@@ -204,27 +207,34 @@ def lqr_controller(car=None, gains=None, *, mode="inverse", i_max=2.0, width=1e5
     # Plain floats: a numpy scalar times a JAX tracer would not stay traced.
     k = tuple(float(g) for g in k)
 
-    def desired(s):
-        z = [s["seat_travel"], s["suspension_travel"], -s["tyre_force"] / k_t,
-             s["v_p"], s["v_s"], s["v_us"]]
-        return -sum(gain * value for gain, value in zip(k, z))
-
     common = {"factory": lqr_controller, "key": (mode, k, k_t)}
     if mode == "inverse":
-        return static_controller(lambda s, _: desired(s), LQR_STATE_SIGNALS, "F_desired", {},
-                                 name, arguments={"car": p, "gains": k}, ranges={},
+        return static_controller(partial(_lqr_force, k, k_t), LQR_STATE_SIGNALS, "F_desired",
+                                 {}, name, arguments={"car": p, "gains": k}, ranges={},
                                  **common)
     if mode == "dyke":
         currents = {"i_min": 0.0, "i_max": check_value(i_max, "i_max", low=0.0, low_open=True),
                     "width": check_value(width, "width", low=0.0)}
-
-        def law(s, p):
-            f = s["F_MR"]
-            return _switch((desired(s) - f) * f, p, exact_on_zero=False)
-
         return static_controller(
-            law, [*LQR_STATE_SIGNALS, "F_MR"], "i_cmd", currents, name,
+            partial(_dyke_current, k, k_t), [*LQR_STATE_SIGNALS, "F_MR"], "i_cmd", currents,
+            name,
             arguments={"car": p, "gains": k, "mode": mode, "i_max": currents["i_max"],
                        "width": currents["width"]}, ranges=_CURRENT_RANGES,
             max_step=DYKE_STEP, **common)
     raise ValueError(f"mode must be 'inverse' or 'dyke', got {mode!r}")
+
+
+def _lqr_desired(k, k_t, s):
+    """The active optimum ``-K z`` from the measured signals."""
+    z = [s["seat_travel"], s["suspension_travel"], -s["tyre_force"] / k_t,
+         s["v_p"], s["v_s"], s["v_us"]]
+    return -sum(gain * value for gain, value in zip(k, z))
+
+
+def _lqr_force(k, k_t, s, p):
+    return _lqr_desired(k, k_t, s)
+
+
+def _dyke_current(k, k_t, s, p):
+    f = s["F_MR"]
+    return _switch((_lqr_desired(k, k_t, s) - f) * f, p, exact_on_zero=False)

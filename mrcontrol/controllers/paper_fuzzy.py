@@ -25,6 +25,8 @@ This module sits below the controllers (it needs only :mod:`mrcontrol.fuzzy`):
 the registry's ``"fuzzy"`` controller is :func:`fuzzy_controller`.
 """
 
+from functools import partial
+
 import numpy as np
 
 from ..blocks.checks import positive, sequence
@@ -33,6 +35,7 @@ from ..fuzzy.fis import format_fis
 from ..fuzzy.inference import MamdaniSystem
 from ..fuzzy.rules import RuleBase
 from ..fuzzy.variables import LinguisticVariable, evenly_spaced_triangles
+from ._block import rebuilt
 
 __all__ = ["PAPER_INPUT_LABELS", "PAPER_OUTPUT_LABELS", "PAPER_RULE_TABLE",
            "paper_fuzzy_system", "fuzzy_controller", "paper_controller"]
@@ -193,29 +196,32 @@ def fuzzy_controller(vs_scale=0.5, vrel_scale=1.0, force_scale=1500.0, system=No
     if not isinstance(fis, MamdaniSystem) or len(fis.inputs) != 2 or len(fis.outputs) != 1:
         raise TypeError("system must be a MamdaniSystem with 2 inputs and 1 output")
     keys = ParameterKeys(name, dict(zip(_SCALES, scales)))
-
-    def outfcn(t, x, u, params):
-        vs, vrel, force = keys.values(params).values()
-        u = np.asarray(u, dtype=float) if isinstance(u, (list, tuple)) else u
-        xp = _namespace(u, vs, vrel, force)
-        if not is_numpy(xp):
-            c = fis.evaluate_array(u[0, ...] / vs, u[1, ...] / vrel, xp=xp)
-            return xp.expand_dims(-force * c, axis=0)
-        u = np.asarray(u, dtype=float)
-        if u.ndim == 1 and np.ndim(vs) == np.ndim(vrel) == np.ndim(force) == 0:
-            if np.isnan(u).any():           # a dead sensor: NaN out, as under JAX
-                return np.array([np.nan])
-            c = fis.evaluate(float(u[0]) / vs, float(u[1]) / vrel)   # compiled scalar path
-            return np.array([-force * c])
-        c = fis.evaluate(u[0] / vs, u[1] / vrel, nan="propagate")
-        return np.expand_dims(-force * c, axis=0)
-
     return make_block(
-        None, outfcn, inputs=["v_s", "v_rel"], outputs=["F_desired"], name=name,
-        params=keys, feedthrough={"F_desired": ("v_s", "v_rel")},
+        None, partial(_fuzzy_force, fis, keys), inputs=["v_s", "v_rel"],
+        outputs=["F_desired"], name=name, params=keys,
+        feedthrough={"F_desired": ("v_s", "v_rel")},
         param_ranges={s: {"low": 0.0, "low_open": True} for s in _SCALES},
-        rebuild=lambda new_name: fuzzy_controller(*scales, system=fis, name=new_name),
+        rebuild=partial(rebuilt, fuzzy_controller, {**dict(zip(_SCALES, scales)),
+                                                    "system": fis}),
         key=("fuzzy_controller", format_fis(fis), fis.resolution))
+
+
+def _fuzzy_force(fis, keys, t, x, u, params):
+    """The block's output function (module level: the block pickles)."""
+    vs, vrel, force = keys.values(params).values()
+    u = np.asarray(u, dtype=float) if isinstance(u, (list, tuple)) else u
+    xp = _namespace(u, vs, vrel, force)
+    if not is_numpy(xp):
+        c = fis.evaluate_array(u[0, ...] / vs, u[1, ...] / vrel, xp=xp)
+        return xp.expand_dims(-force * c, axis=0)
+    u = np.asarray(u, dtype=float)
+    if u.ndim == 1 and np.ndim(vs) == np.ndim(vrel) == np.ndim(force) == 0:
+        if np.isnan(u).any():           # a dead sensor: NaN out, as under JAX
+            return np.array([np.nan])
+        c = fis.evaluate(float(u[0]) / vs, float(u[1]) / vrel)   # compiled scalar path
+        return np.array([-force * c])
+    c = fis.evaluate(u[0] / vs, u[1] / vrel, nan="propagate")
+    return np.expand_dims(-force * c, axis=0)
 
 
 def paper_controller(**kwargs):

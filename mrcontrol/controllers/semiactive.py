@@ -103,6 +103,44 @@ def _switch(s, p, exact_on_zero=True):
     return p["i_min"] + (p["i_max"] - p["i_min"]) * _indicator(s, p["width"], exact_on_zero)
 
 
+# The laws ``law(signals, parameters)`` are module-level functions, so that a
+# controller block pickles (a saved loop, a loop shipped to a dask worker).
+
+def _constant_law(s, p):
+    return p["current"]
+
+
+def _skyhook_on_off_law(s, p):
+    return _switch(s["v_s"] * s["v_rel"], p)
+
+
+def _skyhook_law(s, p):
+    return p["c_sky"] * s["v_s"] * _indicator(s["v_s"] * s["v_rel"], p["width"])
+
+
+def _groundhook_law(s, p):
+    return -p["c_ground"] * s["v_us"] * _indicator(-s["v_us"] * s["v_rel"], p["width"])
+
+
+def _hybrid_law(s, p):
+    sky = s["v_s"] * _indicator(s["v_s"] * s["v_rel"], p["width"])
+    ground = -s["v_us"] * _indicator(-s["v_us"] * s["v_rel"], p["width"])
+    return p["gain"] * (p["alpha"] * sky + (1.0 - p["alpha"]) * ground)
+
+
+def _add_law(s, p):
+    return _switch(s["a_s"] * s["v_rel"], p, exact_on_zero=False)
+
+
+def _sh_add_law(s, p):
+    # Weight of the skyhook region, a smooth step on a_s^2 - alpha^2 v_s^2
+    # (exact region switch for width 0).
+    region = p["alpha"] ** 2 * s["v_s"] ** 2 - s["a_s"] ** 2
+    sky = _indicator(region, p["width"] * p["alpha"], exact_on_zero=True)
+    function = (sky * p["alpha"] * s["v_s"] + (1.0 - sky) * s["a_s"]) * s["v_rel"]
+    return _switch(function, p, exact_on_zero=False)
+
+
 def constant_current(current=0.0, i_max=2.0, name="controller"):
     """Hold the damper at a constant current (a passive MR damper).
 
@@ -125,7 +163,7 @@ def constant_current(current=0.0, i_max=2.0, name="controller"):
     """
     i_max = check_value(i_max, "i_max", low=0.0, low_open=True)
     current = check_value(current, "current", low=0.0, high=i_max)
-    return static_controller(lambda s, p: p["current"], [], "i_cmd", {"current": current},
+    return static_controller(_constant_law, [], "i_cmd", {"current": current},
                              name, factory=constant_current,
                              arguments={"current": current, "i_max": i_max},
                              ranges={"current": {"low": 0.0, "high": i_max}})
@@ -148,11 +186,9 @@ def skyhook_on_off(i_max=2.0, i_min=0.0, width=1e-3, name="controller"):
     control.NonlinearIOSystem
         Inputs ``v_s``, ``v_rel``; output ``i_cmd``.
     """
-    def law(s, p):
-        return _switch(s["v_s"] * s["v_rel"], p)
-
-    return static_controller(law, ["v_s", "v_rel"], "i_cmd", _currents(i_min, i_max, width),
-                             name, factory=skyhook_on_off, ranges=_CURRENT_RANGES,
+    return static_controller(_skyhook_on_off_law, ["v_s", "v_rel"], "i_cmd",
+                             _currents(i_min, i_max, width), name, factory=skyhook_on_off,
+                             ranges=_CURRENT_RANGES,
                              arguments={"i_max": i_max, "i_min": i_min, "width": width},
                              max_step=ON_OFF_STEP)
 
@@ -179,10 +215,7 @@ def skyhook(c_sky=3000.0, width=1e-3, name="controller"):
     c_sky = check_value(c_sky, "c_sky", low=0.0)
     width = check_value(width, "width", low=0.0)
 
-    def law(s, p):
-        return p["c_sky"] * s["v_s"] * _indicator(s["v_s"] * s["v_rel"], p["width"])
-
-    return static_controller(law, ["v_s", "v_rel"], "F_desired",
+    return static_controller(_skyhook_law, ["v_s", "v_rel"], "F_desired",
                              {"c_sky": c_sky, "width": width}, name, factory=skyhook,
                              arguments={"c_sky": c_sky, "width": width},
                              ranges={"c_sky": _NONNEGATIVE, "width": _NONNEGATIVE})
@@ -211,10 +244,7 @@ def groundhook(c_ground=1500.0, width=1e-3, name="controller"):
     c_ground = check_value(c_ground, "c_ground", low=0.0)
     width = check_value(width, "width", low=0.0)
 
-    def law(s, p):
-        return -p["c_ground"] * s["v_us"] * _indicator(-s["v_us"] * s["v_rel"], p["width"])
-
-    return static_controller(law, ["v_us", "v_rel"], "F_desired",
+    return static_controller(_groundhook_law, ["v_us", "v_rel"], "F_desired",
                              {"c_ground": c_ground, "width": width}, name, factory=groundhook,
                              arguments={"c_ground": c_ground, "width": width},
                              ranges={"c_ground": _NONNEGATIVE, "width": _NONNEGATIVE})
@@ -247,13 +277,8 @@ def hybrid_skyhook_groundhook(gain=3000.0, alpha=0.7, width=1e-3, name="controll
     alpha = check_value(alpha, "alpha", low=0.0, high=1.0)
     width = check_value(width, "width", low=0.0)
 
-    def law(s, p):
-        sky = s["v_s"] * _indicator(s["v_s"] * s["v_rel"], p["width"])
-        ground = -s["v_us"] * _indicator(-s["v_us"] * s["v_rel"], p["width"])
-        return p["gain"] * (p["alpha"] * sky + (1.0 - p["alpha"]) * ground)
-
     arguments = {"gain": gain, "alpha": alpha, "width": width}
-    return static_controller(law, ["v_s", "v_us", "v_rel"], "F_desired", arguments, name,
+    return static_controller(_hybrid_law, ["v_s", "v_us", "v_rel"], "F_desired", arguments, name,
                              factory=hybrid_skyhook_groundhook, arguments=arguments,
                              ranges={"gain": _NONNEGATIVE, "alpha": {"low": 0.0, "high": 1.0},
                                      "width": _NONNEGATIVE})
@@ -280,10 +305,7 @@ def add_controller(i_max=2.0, i_min=0.0, width=0.5, name="controller"):
     control.NonlinearIOSystem
         Inputs ``a_s``, ``v_rel``; output ``i_cmd``.
     """
-    def law(s, p):
-        return _switch(s["a_s"] * s["v_rel"], p, exact_on_zero=False)
-
-    return static_controller(law, ["a_s", "v_rel"], "i_cmd", _currents(i_min, i_max, width),
+    return static_controller(_add_law, ["a_s", "v_rel"], "i_cmd", _currents(i_min, i_max, width),
                              name, factory=add_controller, ranges=_CURRENT_RANGES,
                              arguments={"i_max": i_max, "i_min": i_min, "width": width},
                              max_step=ON_OFF_STEP)
@@ -318,15 +340,7 @@ def sh_add(alpha=2 * np.pi * 1.5, i_max=2.0, i_min=0.0, width=0.5, name="control
     """
     alpha = check_value(alpha, "alpha", low=0.0, low_open=True)
 
-    def law(s, p):
-        # Weight of the skyhook region, a smooth step on a_s^2 - alpha^2 v_s^2
-        # (exact region switch for width 0).
-        region = p["alpha"] ** 2 * s["v_s"] ** 2 - s["a_s"] ** 2
-        sky = _indicator(region, p["width"] * p["alpha"], exact_on_zero=True)
-        function = (sky * p["alpha"] * s["v_s"] + (1.0 - sky) * s["a_s"]) * s["v_rel"]
-        return _switch(function, p, exact_on_zero=False)
-
-    return static_controller(law, ["a_s", "v_s", "v_rel"], "i_cmd",
+    return static_controller(_sh_add_law, ["a_s", "v_s", "v_rel"], "i_cmd",
                              {"alpha": alpha, **_currents(i_min, i_max, width)}, name,
                              factory=sh_add, ranges={"alpha": _POSITIVE, **_CURRENT_RANGES},
                              max_step=SH_ADD_STEP,

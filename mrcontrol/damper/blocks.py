@@ -19,7 +19,8 @@ Signals
 Both damper blocks are built from a :class:`~mrcontrol.damper.DamperModel`
 and call only its protocol functions, so a user's model works in them.
 
-Parameters are bound in closures when a block is built; the blocks carry no
+Parameters are bound (``functools.partial`` of module-level functions, so
+that a block pickles) when a block is built; the blocks carry no
 python-control ``params``, so nothing collides when ``interconnect`` merges
 the parameters of all blocks. Build a new block to change a value.
 
@@ -36,6 +37,8 @@ controller's infinity) gives a NaN ``i_cmd``, an invalid command that
 :func:`mrcontrol.failsafe` replaces; without a fail-safe the driver refuses
 it.
 """
+
+from functools import partial
 
 import numpy as np
 
@@ -117,25 +120,34 @@ def mr_damper(model=None, *, branch=None, name="damper"):
     (1, 3)
     """
     model = _model(model, branch)
-    inputs, i_max = ("v_rel", "i"), model.i_max
-
-    def updfcn(t, x, u, params):
-        u = check_block_signals(name, inputs, u, t)
-        xp = namespace(x, u)
-        return model.derivative_xp(x, u[0], xp.clip(u[1], 0.0, i_max))
-
-    def outfcn(t, x, u, params):
-        u = check_block_signals(name, inputs, u, t)
-        xp = namespace(x, u)
-        return xp.asarray(model.force_xp(x, u[0], xp.clip(u[1], 0.0, i_max)))[None, ...]
-
+    inputs = ("v_rel", "i")
     reads = inputs if declared(model, "force_reads_current") else ("v_rel",)
-    block = make_block(updfcn if model.state_names else None, outfcn, inputs=inputs,
+    at = (model, name, model.i_max)
+    block = make_block(partial(_damper_rate, *at) if model.state_names else None,
+                       partial(_damper_force, *at), inputs=inputs,
                        outputs=["F_MR"], states=model.state_names, name=name,
                        feedthrough={"F_MR": reads}, array_api=declared(model, "array_api"),
-                       rebuild=lambda new: mr_damper(model, name=new),
+                       rebuild=partial(_renamed, mr_damper, model),
                        key=_key("damper", model), max_step=model_max_step(model))
     return _attach(block, model)
+
+
+# The blocks' functions are module-level functions bound with partial (not
+# closures), so that a block and a loop built from it pickle.
+
+def _renamed(factory, model, name):
+    return factory(model, name=name)
+
+
+def _damper_rate(model, name, i_max, t, x, u, params):
+    u = check_block_signals(name, ("v_rel", "i"), u, t)
+    return model.derivative_xp(x, u[0], namespace(x, u).clip(u[1], 0.0, i_max))
+
+
+def _damper_force(model, name, i_max, t, x, u, params):
+    u = check_block_signals(name, ("v_rel", "i"), u, t)
+    xp = namespace(x, u)
+    return xp.asarray(model.force_xp(x, u[0], xp.clip(u[1], 0.0, i_max)))[None, ...]
 
 
 def bouc_wen_damper(model=None, name="damper"):
@@ -222,31 +234,34 @@ def damper_inverse(model=None, i_max=None, *, branch=None, name="inverse"):
         raise TypeError(f"model {model!r} offers no inverse (current_xp): a damper_inverse "
                         "needs a model that gives the current for a force")
     i_max = model.i_max if i_max is None else positive(i_max, "i_max")
-    model_i_max = model.i_max
     reads_current = bool(model.state_names) and declared(model, "state_reads_current")
     inputs = ("F_desired", "v_rel", "i") if reads_current else ("F_desired", "v_rel")
-
-    def updfcn(t, x, u, params):
-        u = check_block_signals(name, inputs, u, t, allow=("F_desired",))
-        xp = namespace(x, u)
-        current = xp.clip(u[2], 0.0, model_i_max) if reads_current else 0.0 * u[1]
-        return model.derivative_xp(x, u[1], current)
-
-    def outfcn(t, x, u, params):
-        u = check_block_signals(name, inputs, u, t, allow=("F_desired",))
-        xp = namespace(x, u)
-        valid = xp.isfinite(u[0])
-        force = xp.where(valid, u[0], 0.0)        # no NaN or inf in the arithmetic
-        current = xp.clip(model.current_xp(force, u[1], x), 0.0, i_max)
-        return xp.where(valid, current, np.nan)[None, ...]
-
-    block = make_block(updfcn if model.state_names else None, outfcn, inputs=inputs,
-                       outputs=["i_cmd"], states=model.state_names, name=name,
+    block = make_block(partial(_inverse_rate, model, name, inputs, model.i_max)
+                       if model.state_names else None,
+                       partial(_inverse_current, model, name, inputs, i_max),
+                       inputs=inputs, outputs=["i_cmd"], states=model.state_names, name=name,
                        feedthrough={"i_cmd": ("F_desired", "v_rel")},
                        array_api=declared(model, "array_api"),
-                       rebuild=lambda new: damper_inverse(model, i_max, name=new),
+                       rebuild=partial(_renamed, partial(damper_inverse, i_max=i_max), model),
                        key=_key("inverse", model, i_max), max_step=model_max_step(model))
     return _attach(block, model)
+
+
+def _inverse_rate(model, name, inputs, model_i_max, t, x, u, params):
+    u = check_block_signals(name, inputs, u, t, allow=("F_desired",))
+    xp = namespace(x, u)
+    reads_current = len(inputs) == 3                # the state reads the current
+    current = xp.clip(u[2], 0.0, model_i_max) if reads_current else 0.0 * u[1]
+    return model.derivative_xp(x, u[1], current)
+
+
+def _inverse_current(model, name, inputs, i_max, t, x, u, params):
+    u = check_block_signals(name, inputs, u, t, allow=("F_desired",))
+    xp = namespace(x, u)
+    valid = xp.isfinite(u[0])
+    force = xp.where(valid, u[0], 0.0)        # no NaN or inf in the arithmetic
+    current = xp.clip(model.current_xp(force, u[1], x), 0.0, i_max)
+    return xp.where(valid, current, np.nan)[None, ...]
 
 
 def current_driver(i_max=2.0, time_constant=None, name="driver"):
@@ -278,27 +293,26 @@ def current_driver(i_max=2.0, time_constant=None, name="driver"):
     hint = ("; an invalid current command reaches the driver: put mrcontrol.failsafe() "
             "before it (closed_loop(..., failsafe=mrcontrol.failsafe()))")
 
-    def rebuild(new):
-        return current_driver(i_max, time_constant, new)
-
+    rebuild = partial(current_driver, i_max, time_constant)
     if time_constant is None:
-        def outfcn(t, x, u, params):
-            u = check_block_signals(name, inputs, u, t, hint=hint)
-            return namespace(x, u).clip(u, 0.0, i_max)
-
-        return make_block(None, outfcn, inputs=inputs, outputs=["i"], name=name,
-                          feedthrough={"i": ("i_cmd",)}, rebuild=rebuild,
-                          key=("driver", i_max))
-
+        return make_block(None, partial(_driven, name, i_max, hint), inputs=inputs,
+                          outputs=["i"], name=name, feedthrough={"i": ("i_cmd",)},
+                          rebuild=rebuild, key=("driver", i_max))
     tc = positive(time_constant, "time_constant")
-
-    def updfcn(t, x, u, params):
-        u = check_block_signals(name, inputs, u, t, hint=hint)
-        return (namespace(x, u).clip(u, 0.0, i_max) - x) / tc
-
-    def lagged(t, x, u, params):
-        return 1.0 * x
-
     # a lag of time constant tc is resolved at steps up to tc (RK4 is stable to 2.8 tc)
-    return make_block(updfcn, lagged, inputs=inputs, outputs=["i"], states=["i"], name=name,
-                      feedthrough={}, rebuild=rebuild, key=("driver", i_max, tc), max_step=tc)
+    return make_block(partial(_driver_rate, name, i_max, hint, tc), _lagged, inputs=inputs,
+                      outputs=["i"], states=["i"], name=name, feedthrough={},
+                      rebuild=rebuild, key=("driver", i_max, tc), max_step=tc)
+
+
+def _driven(name, i_max, hint, t, x, u, params):
+    u = check_block_signals(name, ("i_cmd",), u, t, hint=hint)
+    return namespace(x, u).clip(u, 0.0, i_max)
+
+
+def _driver_rate(name, i_max, hint, tc, t, x, u, params):
+    return (_driven(name, i_max, hint, t, x, u, params) - x) / tc
+
+
+def _lagged(t, x, u, params):
+    return 1.0 * x

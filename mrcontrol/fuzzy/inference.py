@@ -124,6 +124,14 @@ class MamdaniSystem:
         self._fast = compile_fast_paths(self)
         self._array = None
 
+    def __getstate__(self):
+        """Pickled without its compiled evaluators (closures), compiled again on load."""
+        return {**self.__dict__, "_fast": None, "_array": None}
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._fast = compile_fast_paths(self)
+
     def structure(self):
         """The system's declared structure (read-only).
 

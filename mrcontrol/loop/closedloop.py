@@ -42,6 +42,7 @@ from .parts import (
     DEFAULT_SENSOR_BANDWIDTH,
     _check_faults,
     _damper_and_inverse,
+    _picklable,
     _two_branch,
     _zero_damper,
     controller_kind,
@@ -194,6 +195,8 @@ sensor_bandwidth, branch, faults, failsafe, tyre
     LoopBlocks
     """
     plant = quarter_car(car, name="plant", tyre=tyre)
+    # One rule, whether or not the controller reads a filtered signal.
+    sensor_bandwidth = positive(sensor_bandwidth, "sensor_bandwidth")
     if isinstance(controller, str):
         controller = make_controller(controller, argument="controller")
     if controller is None:
@@ -285,7 +288,8 @@ def closed_loop(controller, damper=None, car=None, *, i_max=None, inverse_model=
         the paper) is a static saturation.
     sensor_bandwidth : float, optional
         Bandwidth (Hz) of the sensor filters on accelerations and the damper
-        force, default 100 Hz.
+        force, finite and > 0, default 100 Hz; checked whether or not the
+        controller reads a filtered signal.
     branch : AccelerationBranch, optional
         Branch mechanism shared by the Choi damper and inverse blocks;
         default :func:`mrcontrol.damper.loop_branch` (no relay chatter at rest). A
@@ -320,7 +324,8 @@ def closed_loop(controller, damper=None, car=None, *, i_max=None, inverse_model=
         (A, the current in the damper), plus the controller's output
         (``F_desired`` or ``i_cmd``) and, for a force controller, the
         inverse model's ``i_cmd``; with a fail-safe instead the supervised
-        ``i_cmd`` and ``failsafe_active``.
+        ``i_cmd`` and ``failsafe_active``. It pickles (save it, or ship it to
+        a dask worker) when the blocks given do, as every toolbox block does.
 
     Raises
     ------
@@ -331,7 +336,7 @@ def closed_loop(controller, damper=None, car=None, *, i_max=None, inverse_model=
         if a force controller meets a damper model without an inverse, or a
         damper block without a model and no ``inverse_model``; if ``branch``
         is given but no two-branch model uses it; if ``sample_time`` is not
-        in (0, 1] s.
+        in (0, 1] s, or ``sensor_bandwidth`` not finite and > 0.
     TypeError
         If ``controller`` is not a python-control block, ``damper`` or
         ``inverse_model`` is not a damper model (or block), or a fault or
@@ -360,10 +365,10 @@ def closed_loop(controller, damper=None, car=None, *, i_max=None, inverse_model=
     labels = list(OUTPUT_NAMES) + ["F_MR", "i"]
     if blocks.controller is None:
         zero = _zero_damper()
-        return control.interconnect(
+        return _picklable(control.interconnect(
             [blocks.plant, zero], connections=[["plant.F_MR", "no_damper.F_MR"]],
             inplist=["plant.x_r"], inputs=["x_r"],
-            outlist=[*outputs, "no_damper.F_MR", "no_damper.i"], outputs=labels, name=name)
+            outlist=[*outputs, "no_damper.F_MR", "no_damper.i"], outputs=labels, name=name))
     command = blocks.controller.output_labels[0]
     if blocks.failsafe is not None:
         # The supervised command and the flag; the raw command may be NaN
@@ -374,11 +379,11 @@ def closed_loop(controller, damper=None, car=None, *, i_max=None, inverse_model=
         extra_list, extra = [f"controller.{command}"], [command]
         if blocks.inverse is not None:
             extra_list, extra = [*extra_list, "inverse.i_cmd"], [*extra, "i_cmd"]
-    return control.interconnect(
+    return _picklable(control.interconnect(
         blocks.systems(), connections=blocks.connections(),
         inplist=["plant.x_r"], inputs=["x_r"],
         outlist=[*outputs, "damper.F_MR", blocks.current_signal(), *extra_list],
-        outputs=[*labels, *extra], name=name)
+        outputs=[*labels, *extra], name=name))
 
 
 def mr_quarter_car(damper=None, driver=None, car=None, name="mr_car", *, tyre="linear"):
@@ -444,8 +449,8 @@ def mr_quarter_car(damper=None, driver=None, car=None, name="mr_car", *, tyre="l
         if missing:
             raise ValueError(f"{argument}: block {block.name!r} lacks the signals {missing}")
     outputs = list(plant.output_labels) + ["F_MR", "i"]
-    return control.interconnect([plant, driver, damper], inputs=["x_r", "i_cmd"],
-                                outputs=outputs, name=name)
+    return _picklable(control.interconnect([plant, driver, damper], inputs=["x_r", "i_cmd"],
+                                           outputs=outputs, name=name))
 
 
 def closed_loops(controllers, *, damper=None, car=None, **loop_options):

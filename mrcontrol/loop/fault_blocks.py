@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import numbers
+from functools import partial
 
 import control
 import numpy as np
@@ -36,8 +37,16 @@ def duration_or_inf(value, argument="duration"):
 
 
 def rebuilder(function, *args, **kwargs):
-    """``rebuild(name)`` for a block made by ``function(*args, **kwargs, name=name)``."""
-    return lambda name: function(*args, **kwargs, name=name)
+    """``rebuild(name)`` for a block made by ``function(*args, **kwargs, name=name)``.
+
+    A ``partial`` of a module-level function (as every function of these
+    blocks): a block pickles when its ``function`` and arguments do.
+    """
+    return partial(_named_call, function, args, kwargs)
+
+
+def _named_call(function, args, kwargs, name):
+    return function(*args, **kwargs, name=name)
 
 
 def active(xp, t, start, end=math.inf):
@@ -77,18 +86,8 @@ def fault_block(kind, name, site, output, *, inputs, outputs, feedthrough, updat
     name. Returns the :func:`mrcontrol.blocks.make_block` block.
     """
     keys = ParameterKeys(name, dict(params or {}))
-    stateful = bool(states)
-    values = keys.values
-
-    def outfcn(t, x, u, params):
-        xp = namespace(x, u) if stateful else namespace(u)
-        return output(xp, t, x, u, values(params))
-
-    updfcn = None
-    if update is not None:
-        def updfcn(t, x, u, params):
-            return update(namespace(x, u), t, x, u, values(params))
-
+    outfcn = partial(_call_xp, output, bool(states), keys.values)
+    updfcn = None if update is None else partial(_call_xp, update, True, keys.values)
     block = make_block(
         updfcn, outfcn, inputs=inputs, outputs=outputs, states=states, name=name,
         params=keys,
@@ -97,6 +96,12 @@ def fault_block(kind, name, site, output, *, inputs, outputs, feedthrough, updat
         rebuild=rebuild, key=(kind, tuple(inputs), tuple(outputs), *constants), site=site)
     block.breakpoints = tuple(float(b) for b in breakpoints)
     return block
+
+
+def _call_xp(function, stateful, values, t, x, u, params):
+    """``function(xp, t, x, u, p)`` of a fault block, ``p`` its parameters by short name."""
+    xp = namespace(x, u) if stateful else namespace(u)
+    return function(xp, t, x, u, values(params))
 
 
 def signal_block(kind, name, site, signal, output, *, feedthrough=True, **options):

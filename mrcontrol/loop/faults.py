@@ -32,6 +32,7 @@ Conventions:
 from __future__ import annotations
 
 import math
+from functools import partial
 
 import numpy as np
 
@@ -72,10 +73,8 @@ _MAX_DELAY_ORDER = 10
 def _additive(kind, signal, name, term, *, params, ranges, constants=(), breakpoints=(),
               rebuild=None):
     """Sensor block ``y = u + term(xp, t, p)`` (bias, drift, noise)."""
-    def output(xp, t, x, u, p):
-        return u + term(xp, t, p)
-
-    return signal_block(kind, name, "sensor", signal, output, params=params, ranges=ranges,
+    return signal_block(kind, name, "sensor", signal, partial(_plus_term, term),
+                        params=params, ranges=ranges,
                         constants=constants, breakpoints=breakpoints, rebuild=rebuild)
 
 
@@ -132,11 +131,7 @@ def sensor_noise(signal, rms, bandwidth=100.0, seed=0, *, components=32, name=No
     omega = 2.0 * np.pi * bandwidth * strata / components
     phase = rng.uniform(0.0, 2.0 * np.pi, size=components)
     amplitude = math.sqrt(2.0 / components)
-
-    def term(xp, t, p):
-        waves = xp.sin(xp.asarray(omega) * xp.asarray(t) + xp.asarray(phase))
-        return p["rms"] * (amplitude * xp.sum(waves))
-
+    term = partial(_noise_term, omega, phase, amplitude)
     return _additive("sensor_noise", signal, name, term, params={"rms": rms},
                      ranges={"rms": {"low": 0.0}},
                      constants=(tuple(omega.tolist()), tuple(phase.tolist())),
@@ -171,11 +166,7 @@ def sensor_bias(signal, offset, *, name=None):
     """
     name = f"bias_{block_name(signal, 'signal')}" if name is None else name
     offset = real(offset, "offset")
-
-    def term(xp, t, p):
-        return p["offset"]
-
-    return _additive("sensor_bias", signal, name, term, params={"offset": offset},
+    return _additive("sensor_bias", signal, name, _bias_term, params={"offset": offset},
                      ranges={"offset": {}}, rebuild=rebuilder(sensor_bias, signal, offset))
 
 
@@ -210,11 +201,8 @@ def sensor_drift(signal, rate, t_start=0.0, *, name=None):
     name = f"drift_{block_name(signal, 'signal')}" if name is None else name
     rate = real(rate, "rate")
     t_start = start_time(t_start)
-
-    def term(xp, t, p):
-        return p["rate"] * xp.maximum(xp.asarray(t) - t_start, 0.0)
-
-    return _additive("sensor_drift", signal, name, term, params={"rate": rate},
+    return _additive("sensor_drift", signal, name, partial(_drift_term, t_start),
+                     params={"rate": rate},
                      ranges={"rate": {}}, constants=(t_start,), breakpoints=(t_start,),
                      rebuild=rebuilder(sensor_drift, signal, rate, t_start))
 
@@ -273,19 +261,12 @@ def sensor_dropout(signal, t_start, duration=math.inf, mode="nan", *,
                   rebuild=rebuilder(sensor_dropout, signal, t_start, duration, mode,
                                     hold_time_constant=tau))
     if mode == "nan":
-        def output(xp, t, x, u, p):
-            return xp.where(active(xp, t, t_start, t_end), xp.nan, u)
-
-        return signal_block("sensor_dropout", name, "sensor", signal, output, **common)
-
-    def update(xp, t, x, u, p):
-        return xp.where(active(xp, t, t_start, t_end), xp.zeros_like(x), (u - x) / tau)
-
-    def held(xp, t, x, u, p):
-        return xp.where(active(xp, t, t_start, t_end), x, u)
-
-    return signal_block("sensor_dropout", name, "sensor", signal, held, update=update,
-                        states=["held"], **common)
+        return signal_block("sensor_dropout", name, "sensor", signal,
+                            partial(_dead, t_start, t_end), **common)
+    return signal_block("sensor_dropout", name, "sensor", signal,
+                        partial(_held, t_start, t_end),
+                        update=partial(_hold_rate, t_start, t_end, tau), states=["held"],
+                        **common)
 
 
 def sensor_delay(signal, delay, order=4, method="lags", *, name=None):
@@ -334,18 +315,9 @@ def sensor_delay(signal, delay, order=4, method="lags", *, name=None):
     order = integer(order, "order", low=1, high=_MAX_DELAY_ORDER)
     method = choice(method, "method", DELAY_METHODS)
     a, b, c, d = delay_realisation(order, method)
-
-    def update(xp, t, x, u, p):
-        return (xp.asarray(a) @ x + xp.asarray(b) @ u) / p["delay"]
-
-    def output(xp, t, x, u, p):
-        return xp.asarray(c) @ x + d * u
-
-    def lagged(xp, t, x, u, p):
-        return xp.asarray(c) @ x
-
+    output = partial(_delay_output, c, d) if d else partial(_delay_lagged, c)
     return signal_block(
-        "sensor_delay", name, "sensor", signal, output if d else lagged, update=update,
+        "sensor_delay", name, "sensor", signal, output, update=partial(_delay_rate, a, b),
         states=[f"z{k}" for k in range(order)], params={"delay": delay},
         ranges={"delay": {"low": 0.0, "low_open": True}},
         feedthrough=d != 0.0, constants=(order, method),
@@ -356,11 +328,7 @@ def _current_override(kind, name, t_start, value, ranges, rebuild):
     """``i = value`` (0 A if ``None``) from ``t_start`` on, the driver's ``i`` before."""
     t_start = start_time(t_start)
     params = {} if value is None else {"current": value}
-
-    def output(xp, t, x, u, p):
-        forced = 0.0 if value is None else p["current"]
-        return xp.where(active(xp, t, t_start), forced, u)
-
+    output = partial(_overridden, t_start, value is None)
     return signal_block(kind, name, "current", "i", output, params=params, ranges=ranges,
                         constants=(t_start,), breakpoints=(t_start,), rebuild=rebuild)
 
@@ -462,14 +430,64 @@ def slow_coil(time_constant, *, name="slow_coil"):
         If ``time_constant`` is not finite and > 0.
     """
     time_constant = positive(time_constant, "time_constant")
-
-    def update(xp, t, x, u, p):
-        return (u - x) / p["time_constant"]
-
-    def output(xp, t, x, u, p):
-        return x + 0.0
-
-    return signal_block("slow_coil", name, "current", "i", output, update=update,
+    return signal_block("slow_coil", name, "current", "i", _coil_current, update=_coil_rate,
                         states=["i"], params={"time_constant": time_constant},
                         ranges={"time_constant": {"low": 0.0, "low_open": True}},
                         feedthrough=False, rebuild=rebuilder(slow_coil, time_constant))
+
+
+# The blocks' functions ``f(xp, t, x, u, p)``: module-level functions bound with
+# partial, not closures, so that a fault block (and a loop holding it) pickles.
+
+def _plus_term(term, xp, t, x, u, p):
+    return u + term(xp, t, p)
+
+
+def _noise_term(omega, phase, amplitude, xp, t, p):
+    waves = xp.sin(xp.asarray(omega) * xp.asarray(t) + xp.asarray(phase))
+    return p["rms"] * (amplitude * xp.sum(waves))
+
+
+def _bias_term(xp, t, p):
+    return p["offset"]
+
+
+def _drift_term(t_start, xp, t, p):
+    return p["rate"] * xp.maximum(xp.asarray(t) - t_start, 0.0)
+
+
+def _dead(t_start, t_end, xp, t, x, u, p):
+    return xp.where(active(xp, t, t_start, t_end), xp.nan, u)
+
+
+def _hold_rate(t_start, t_end, tau, xp, t, x, u, p):
+    return xp.where(active(xp, t, t_start, t_end), xp.zeros_like(x), (u - x) / tau)
+
+
+def _held(t_start, t_end, xp, t, x, u, p):
+    return xp.where(active(xp, t, t_start, t_end), x, u)
+
+
+def _delay_rate(a, b, xp, t, x, u, p):
+    return (xp.asarray(a) @ x + xp.asarray(b) @ u) / p["delay"]
+
+
+def _delay_output(c, d, xp, t, x, u, p):
+    return xp.asarray(c) @ x + d * u
+
+
+def _delay_lagged(c, xp, t, x, u, p):
+    return xp.asarray(c) @ x
+
+
+def _overridden(t_start, to_zero, xp, t, x, u, p):
+    forced = 0.0 if to_zero else p["current"]
+    return xp.where(active(xp, t, t_start), forced, u)
+
+
+def _coil_rate(xp, t, x, u, p):
+    return (u - x) / p["time_constant"]
+
+
+def _coil_current(xp, t, x, u, p):
+    return x + 0.0

@@ -7,6 +7,8 @@ pairing of a damper with the inverse of its own model. The wiring itself is
 
 from __future__ import annotations
 
+from functools import partial
+
 import control
 import numpy as np
 
@@ -54,17 +56,18 @@ def sensors(signals, bandwidth=DEFAULT_SENSOR_BANDWIDTH, name="sensors"):
         raise ValueError(f"signals must name at least one signal, each once, got {signals}")
     bandwidth = positive(bandwidth, "sensor_bandwidth")
     tau = 1.0 / (2.0 * np.pi * bandwidth)
-
-    def updfcn(t, x, u, params):
-        return (u - x) / tau
-
-    def outfcn(t, x, u, params):
-        return 1.0 * x
-
-    return make_block(updfcn, outfcn, inputs=signals, outputs=signals, states=signals,
-                      name=name, feedthrough={},
-                      rebuild=lambda new: sensors(signals, bandwidth, new),
+    return make_block(partial(_filter_rate, tau), _measurement, inputs=signals,
+                      outputs=signals, states=signals, name=name, feedthrough={},
+                      rebuild=partial(sensors, signals, bandwidth),
                       key=("sensors", tuple(signals), tau), max_step=tau)
+
+
+def _filter_rate(tau, t, x, u, params):
+    return (u - x) / tau
+
+
+def _measurement(t, x, u, params):
+    return 1.0 * x
 
 
 def controller_kind(controller):
@@ -185,9 +188,28 @@ def _damper_and_inverse(damper, inverse_model, branch, car, kind):
     return renamed(block, "damper"), inverse, (2.0 if source is None else source.i_max)
 
 
-def _zero_damper():
-    def outfcn(t, x, u, params):
-        return namespace(x, u).zeros((2, *u.shape[1:]))
+def _no_force(t, x, u, params):
+    return namespace(x, u).zeros((2, *u.shape[1:]))
 
-    return make_block(None, outfcn, inputs=[], outputs=["F_MR", "i"], name="no_damper",
+
+def _zero_damper():
+    return make_block(None, _no_force, inputs=[], outputs=["F_MR", "i"], name="no_damper",
                       feedthrough={}, key=("no_damper",))
+
+
+def _interconnect_call(system, method, t, x, u, params):
+    """python-control's own update or output function of an interconnect."""
+    system._update_params(params)
+    return getattr(system, method)(t, x, u)
+
+
+def _picklable(system):
+    """An interconnect whose functions pickle (python-control's own are closures).
+
+    The same functions as python-control's, bound with :func:`functools.partial`
+    instead of a closure, so that :mod:`pickle` (and dask, which ships a
+    system with it) can save and load a wired loop.
+    """
+    system.updfcn = partial(_interconnect_call, system, "_rhs")
+    system.outfcn = partial(_interconnect_call, system, "_out")
+    return system

@@ -8,6 +8,8 @@ within ``[0, i_max]``, with a flag ``failsafe_active``.
 
 from __future__ import annotations
 
+from functools import partial
+
 from ..blocks.checks import block_name, positive, real
 from .fault_blocks import fault_block, rebuilder
 
@@ -129,32 +131,36 @@ def failsafe(grace_time=DEFAULT_GRACE_TIME, safe_current=DEFAULT_SAFE_CURRENT, i
     safe_current = real(safe_current, "safe_current", low=0.0, high=i_max)
     tau = positive(time_constant, "time_constant")
     name = block_name(name, "name")
-
-    def command(xp, u):
-        """(valid, saturated command with invalid values replaced by 0)."""
-        valid = xp.isfinite(u[0])
-        return valid, xp.clip(xp.where(valid, u[0], 0.0), 0.0, i_max)
-
-    def update(xp, t, x, u, p):
-        valid, sat = command(xp, u)
-        held = xp.where(valid, (sat - x[0]) / tau, xp.zeros_like(x[0]))
-        timer = xp.where(valid, -x[1] / tau, xp.ones_like(x[1]))
-        return xp.stack(xp.broadcast_arrays(held, timer))
-
-    def output(xp, t, x, u, p):
-        valid, sat = command(xp, u)
-        fallback = xp.where(x[1] < p["grace_time"], xp.clip(x[0], 0.0, i_max),
-                            p["safe_current"])
-        current = xp.where(valid, sat, fallback)
-        flag = xp.where(valid, 0.0, 1.0)
-        return xp.stack(xp.broadcast_arrays(current, flag))
-
     return fault_block(
-        "failsafe", name, "command", output, inputs=["i_cmd"],
+        "failsafe", name, "command", partial(_supervised, i_max), inputs=["i_cmd"],
         outputs=["i_cmd", "failsafe_active"],
         feedthrough={"i_cmd": ("i_cmd",), "failsafe_active": ("i_cmd",)},
-        update=update, states=["i_held", "t_invalid"],
+        update=partial(_supervisor_rates, i_max, tau), states=["i_held", "t_invalid"],
         params={"grace_time": grace_time, "safe_current": safe_current},
         ranges={"grace_time": {"low": 0.0}, "safe_current": {"low": 0.0, "high": i_max}},
         constants=(i_max, tau),
         rebuild=rebuilder(failsafe, grace_time, safe_current, i_max, time_constant=tau))
+
+
+# Module-level functions bound with partial (not closures): the block pickles.
+
+def _command(xp, u, i_max):
+    """(valid, saturated command with invalid values replaced by 0)."""
+    valid = xp.isfinite(u[0])
+    return valid, xp.clip(xp.where(valid, u[0], 0.0), 0.0, i_max)
+
+
+def _supervisor_rates(i_max, tau, xp, t, x, u, p):
+    valid, sat = _command(xp, u, i_max)
+    held = xp.where(valid, (sat - x[0]) / tau, xp.zeros_like(x[0]))
+    timer = xp.where(valid, -x[1] / tau, xp.ones_like(x[1]))
+    return xp.stack(xp.broadcast_arrays(held, timer))
+
+
+def _supervised(i_max, xp, t, x, u, p):
+    valid, sat = _command(xp, u, i_max)
+    fallback = xp.where(x[1] < p["grace_time"], xp.clip(x[0], 0.0, i_max),
+                        p["safe_current"])
+    current = xp.where(valid, sat, fallback)
+    flag = xp.where(valid, 0.0, 1.0)
+    return xp.stack(xp.broadcast_arrays(current, flag))

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Mapping
+from functools import partial
 
 import control
 import numpy as np
@@ -225,6 +226,14 @@ def _outputs(x, u, p, unilateral):
             v_s - v_us, a_s - a_us, x_s - x_us, x_p - x_s, tyre_force)
 
 
+def _bound_call(function, bound, unilateral, t, x, u, params):
+    return function(x, u, bound(params), unilateral)
+
+
+def _renamed_car(car, tyre, name):
+    return quarter_car(car, name, tyre=tyre)
+
+
 def quarter_car(car=None, name="plant", *, tyre="linear"):
     """Quarter car with passenger seat as a :class:`control.NonlinearIOSystem`.
 
@@ -276,18 +285,13 @@ def quarter_car(car=None, name="plant", *, tyre="linear"):
     choice(tyre, "tyre", TYRE_MODELS)
     keys = ParameterKeys(name, p.as_dict())
     bound, unilateral = keys.values, tyre == "unilateral"
-
-    def updfcn(t, x, u, params):
-        return _dynamics(x, u, bound(params), unilateral)
-
-    def outfcn(t, x, u, params):
-        return _outputs(x, u, bound(params), unilateral)
-
+    # partial, not closures: a block pickles (a saved loop, dask)
     return make_block(
-        updfcn, outfcn, inputs=INPUT_NAMES, states=STATE_NAMES, outputs=OUTPUT_NAMES,
-        name=name, params=keys, feedthrough=_FEEDTHROUGH,
-        param_ranges=PARAM_RANGES,
-        rebuild=lambda new: quarter_car(p, new, tyre=tyre), key=("quarter_car", tyre),
+        partial(_bound_call, _dynamics, bound, unilateral),
+        partial(_bound_call, _outputs, bound, unilateral), inputs=INPUT_NAMES,
+        states=STATE_NAMES, outputs=OUTPUT_NAMES, name=name, params=keys,
+        feedthrough=_FEEDTHROUGH, param_ranges=PARAM_RANGES,
+        rebuild=partial(_renamed_car, p, tyre), key=("quarter_car", tyre),
         rows=True, derivative_outputs=("v_p", "v_s", "v_us", "a_p", "a_s", "a_us"))
 
 
