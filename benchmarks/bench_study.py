@@ -1,13 +1,19 @@
 """Study benchmark: in-process against 1 and 2 dask workers, and client memory.
 
-Part 1 (speed). A study of 2 controllers (passive, skyhook) x ISO 8608
-classes B, C, D x 3 speeds x 128 seeds = 2,304 scenarios of 1.5 s (JAX
-engine, chunks of 128), run in-process, then on a ``LocalCluster`` with 1
-and with 2 worker processes (one thread each). Each is run twice: *cold*
-(the process or workers compile the loops first) and *warm* (the same
-study again: compiled functions reused). It prints seconds, seconds per
-scenario, the speed-up of 2 workers over 1 and whether every run's table
-equals the in-process one.
+Part 1 (speed). A study of 3 controllers (passive, skyhook, fuzzy) x ISO
+8608 classes A, B, C, D x 3 speeds x 56 seeds = 2,016 scenarios of 2 s
+(``--full``: 20 s; JAX engine where installed, chunks sized by cost), run
+in-process, then on a ``LocalCluster`` with 1 and with 2 worker processes
+(one thread each). Each is run twice: *cold* (the process or workers
+compile the loops first) and *warm* (the same study again: compiled
+functions reused). It prints the chunks and the spread of their estimated
+costs, seconds, seconds per scenario, the speed-up of 2 workers over 1 and
+whether every run's table equals the in-process one. The speed-up needs 2
+free cores: on a busy machine it measures the load, not the study.
+
+Part ``costs``. The cost of one scenario of each controller on each
+engine, relative to the passive car, beside the estimate the study's
+chunking uses (:data:`mrcontrol.studies.plan.RELATIVE_COSTS`).
 
 Part 2 (memory). Metrics-only studies of 2,000 and 100,000 scenarios
 (passive car, ISO C, 0.2 s scenarios, chunks of 1,024), each in a fresh
@@ -17,8 +23,9 @@ process (``VmHWM`` of ``/proc/self/status``, Linux) and the table's size. With s
 100,000 (``--memory-sizes 2000 16000``) it extrapolates the peak to 100,000
 scenarios from the growth between the sizes, and says so.
 
-    python benchmarks/bench_study.py                   # both parts (about 2 minutes)
-    python benchmarks/bench_study.py --part speed
+    python benchmarks/bench_study.py                   # parts 1 and 2 (a few minutes)
+    python benchmarks/bench_study.py --part speed      # --full: 20 s scenarios
+    python benchmarks/bench_study.py --part costs
     python benchmarks/bench_study.py --part memory --distributed
     python benchmarks/bench_study.py --part speed --write   # docs/_generated/bench_study.rst
 
@@ -37,18 +44,43 @@ from doc_tables import add_write_option, command, rst_table, write
 
 import mrcontrol
 from mrcontrol.studies import run_study
-from mrcontrol.studies.plan import study_chunks
+from mrcontrol.studies.plan import RELATIVE_COSTS, chunk_costs, run_chunk, study_chunks
+from mrcontrol.studies.run import DEFAULT_CHUNK_SIZE
 from mrcontrol.studies.spec import StudySpec
 
 SPEED_METRICS = ("rms:a_p", "rms:a_s", "rms:suspension_travel", "tyre_load_ratio")
+COST_CONTROLLERS = ("passive", "constant_0A", "skyhook", "groundhook", "lqr", "fuzzy")
 
 
-def speed_spec(seeds):
+def speed_spec(seeds, duration=2.0, engine=None):
     """The study of part 1."""
-    return StudySpec(["passive", "skyhook"],
-                     [{"kind": "iso8608", "class": c, "length": 200.0} for c in "BCD"],
-                     speeds=[10.0, 20.0, 30.0], seeds=seeds, duration=1.5,
-                     metrics=SPEED_METRICS, engine="jax")
+    return StudySpec(["passive", "skyhook", "fuzzy"],
+                     [{"kind": "iso8608", "class": c, "length": 500.0} for c in "ABCD"],
+                     speeds=[10.0, 20.0, 30.0], seeds=seeds, duration=duration,
+                     metrics=SPEED_METRICS, engine=engine)
+
+
+def costs(engines=("numpy", "jax"), seeds=32, duration=1.0):
+    """Time one chunk of each controller per engine (after a first, compiling run)."""
+    print(f"part costs: {seeds} scenarios of {duration:g} s on ISO C per chunk, warm")
+    for engine in engines:
+        if engine not in mrcontrol.engine.available_engines():
+            print(f"  {engine}: not installed")
+            continue
+        base = None
+        for name in COST_CONTROLLERS:
+            spec = StudySpec([name], [{"kind": "iso8608", "class": "C", "length": 200.0}],
+                             speeds=[20.0], seeds=seeds, duration=duration,
+                             metrics=["rms:a_p"], engine=engine)
+            chunk = study_chunks(spec, seeds)[0]
+            run_chunk(spec, chunk)
+            start = time.perf_counter()
+            run_chunk(spec, chunk)
+            ms = 1e3 * (time.perf_counter() - start) / seeds
+            base = base or ms
+            table = RELATIVE_COSTS[engine]
+            print(f"  {engine:6s} {name:12s} {ms:7.2f} ms/scenario, relative {ms / base:4.2f} "
+                  f"(estimate {table.get(name, table['default']):.2f})", flush=True)
 
 
 def memory_spec(scenarios):
@@ -65,12 +97,15 @@ def _timed(spec, chunk_size, client=None):
     return time.perf_counter() - start, table
 
 
-def speed(seeds, chunk_size):
+def speed(seeds, chunk_size, duration):
     from distributed import Client, LocalCluster
 
-    spec = speed_spec(seeds)
-    n = len(study_chunks(spec, chunk_size))
-    print(f"part 1: {spec!r}\n  chunks: {n} of {chunk_size}")
+    spec = speed_spec(seeds, duration)
+    chunks = study_chunks(spec, chunk_size)
+    cost = chunk_costs(spec, chunks)
+    print(f"part 1: {spec!r}\n  chunks: {len(chunks)} of at most {chunk_size} scenarios, "
+          f"{min(b - a for _, a, b, _ in chunks)} to {max(b - a for _, a, b, _ in chunks)} "
+          f"scenarios, estimated cost {cost.min():.0f} to {cost.max():.0f}")
     rows, reference = [], None
     for workers in (None, 1, 2):
         cluster = client = None
@@ -177,9 +212,11 @@ def memory(sizes, chunk_size, distributed):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--part", choices=("speed", "memory", "both"), default="both")
-    parser.add_argument("--seeds", type=int, default=128,
-                        help="seeds of part 1 (2 x 3 x 3 x seeds scenarios)")
+    parser.add_argument("--part", choices=("speed", "memory", "both", "costs"), default="both")
+    parser.add_argument("--seeds", type=int, default=56,
+                        help="seeds of part 1 (3 x 4 x 3 x seeds scenarios)")
+    parser.add_argument("--full", action="store_true",
+                        help="part 1 with scenarios of 20 s instead of 2 s")
     parser.add_argument("--chunk-size", type=int, default=None)
     parser.add_argument("--memory-sizes", type=int, nargs="+", default=[2000, 100000])
     parser.add_argument("--distributed", action="store_true",
@@ -190,8 +227,12 @@ def main(argv=None):
     if args.memory_child is not None:
         return _memory_child(args.memory_child, args.chunk_size or 1024, args.distributed)
     print(f"mrcontrol {mrcontrol.__version__}, python {sys.version.split()[0]}")
+    if args.part == "costs":
+        costs()
+        return 0
     if args.part in ("speed", "both"):
-        rows = speed(args.seeds, args.chunk_size or 128)
+        rows = speed(args.seeds, args.chunk_size or DEFAULT_CHUNK_SIZE,
+                     20.0 if args.full else 2.0)
         if args.write:
             write("bench_study.rst", speed_table(rows), command("bench_study.py", argv))
     if args.part in ("memory", "both"):

@@ -14,13 +14,8 @@ import pytest
 
 import mrcontrol
 from mrcontrol.studies import read_study, run_study, study
-from mrcontrol.studies.results import (
-    plot_study_boxes,
-    plot_study_speed,
-    study_improvement,
-    study_ranking,
-    study_summary,
-)
+from mrcontrol.studies.result_plots import plot_study_boxes, plot_study_speed
+from mrcontrol.studies.results import study_improvement, study_ranking, study_summary
 from mrcontrol.studies.run import study_command
 from mrcontrol.studies.spec import StudySpec
 
@@ -232,40 +227,86 @@ def test_scheduler_that_does_not_answer_fails_fast():
 
 
 def test_results_helpers(table):
+    # Grouped by every factor the study varies: 9 groups of the 2 seeds each
+    # (passive: ISO C x 2 speeds + bump; sky: the same x 2 values of c_sky).
     summary = study_summary(table)
-    assert summary.shape == (4, 2 * 6)
-    assert summary[("rms:a_p", "n")].sum() == len(table)
-    ranking = study_ranking(table, "rms:a_p")
-    assert sorted(ranking.columns) == ["ISO C", "mean_rank", "paper_bump"]
-    assert set(ranking["ISO C"]) == {1.0, 2.0}
+    assert summary.shape == (9, 2 * 6)
+    assert summary.index.names == ["controller", "road", "speed", "controller_c_sky"]
+    assert (summary[("rms:a_p", "n")] == 2).all()
+    assert summary.loc[("passive", "ISO C", 20.0), ("rms:a_p", "mean")].item() == \
+        pytest.approx(table[(table["controller"] == "passive") & (table["speed"] == 20.0)]
+                      ["rms:a_p"].mean())
+    assert study_summary(table, by="controller")[("rms:a_p", "n")].tolist() == [6, 12]
+    ranking = study_ranking(table, "tyre_load_ratio")      # per road and speed
+    assert ranking.columns.names == ["road", "speed"] and ranking.shape == (2, 4)
+    assert set(ranking[("ISO C", 10.0)]) == {1.0, 2.0}
+    assert sorted(study_ranking(table, "rms:a_p", by="road").columns) == \
+        ["ISO C", "mean_rank", "paper_bump"]
     change = study_improvement(table)
     assert list(change.index.get_level_values("controller").unique()) == ["sky"]
-    # Paired by hand: one scenario of skyhook against the passive car on the same road.
-    sky = table[(table["controller"] == "sky") & (table["road"] == "ISO C")]
+    assert change.index.names == ["controller", "road", "speed", "controller_c_sky"]
+    # Paired by hand: skyhook against the passive car on the same road, speed and car.
+    sky = table[(table["controller"] == "sky") & (table["road"] == "ISO C")
+                & (table["speed"] == 10.0) & (table["controller_c_sky"] == 1500.0)]
     base = table[(table["controller"] == "passive") & (table["road"] == "ISO C")]
     merged = sky.merge(base, on=["road", "speed", "plant_m_s", "seed"])
     expected = (100 * (merged["rms:a_p_x"] - merged["rms:a_p_y"]) / merged["rms:a_p_y"]).mean()
-    assert change.loc[("sky", "ISO C"), "rms:a_p"] == pytest.approx(expected)
+    assert len(merged) == 2
+    assert change.loc[("sky", "ISO C", 10.0, 1500.0), "rms:a_p"] == pytest.approx(expected)
     with pytest.raises(ValueError, match="baseline 'fuzzy'"):
         study_improvement(table, baseline="fuzzy")
+    with pytest.raises(ValueError, match="no metric column"):
+        study_summary(table, metrics=["vdv:a_p"])
+
+
+def test_box_plots_facet_by_every_factor(table):
     boxes = plot_study_boxes(table, "rms:a_p")
     assert isinstance(boxes, control.ControlPlot) and boxes.axes.shape == (1, 1)
     ax = boxes.axes[0, 0]
-    assert [t.get_text() for t in ax.get_xticklabels()] == ["ISO C", "paper_bump"]
-    assert len(boxes.lines[0, 0]) == 4              # 2 controllers x 2 roads
-    # Each controller in its own fixed colour, in the boxes and the legend.
+    # One group per road and speed; one box per controller and value of its gain.
+    assert [t.get_text() for t in ax.get_xticklabels()] == \
+        ["ISO C\n10 m/s", "ISO C\n20 m/s", "paper_bump"]
+    assert len(boxes.lines[0, 0]) == 9
+    labels = ["passive", "sky (controller_c_sky=1500)", "sky (controller_c_sky=3000)"]
+    assert [t.get_text() for t in boxes.legend.get_texts()] == labels
+    # Each controller in its own fixed colour, its gains in hatches.
     assert [mcolors.to_hex(b.get_facecolor()) for b in boxes.lines[0, 0]] == \
-        [mrcontrol.analysis.controller_color(c) for c in ("passive", "passive", "sky", "sky")]
-    assert [t.get_text() for t in boxes.legend.get_texts()] == ["passive", "sky"]
+        [mrcontrol.analysis.controller_color(c) for c in ["passive"] * 3 + ["sky"] * 6]
+    assert [b.get_hatch() or "" for b in boxes.lines[0, 0][3:]] == [""] * 3 + ["//"] * 3
+    # The median of the first box is that of passive on ISO C at 10 m/s.
+    rows = table[(table["controller"] == "passive") & (table["speed"] == 10.0)]
+    median = ax.get_lines()[4].get_ydata()[0]      # whiskers, caps, then the median
+    assert median == pytest.approx(rows["rms:a_p"].median())
+    facets = plot_study_boxes(table, "rms:a_p", facet="speed")
+    assert facets.axes.shape == (1, 3)
+    assert [a.get_title() for a in facets.axes[0]] == ["10 m/s", "20 m/s", "no speed"]
+    assert [len(drawn) for drawn in facets.lines[0]] == [3, 3, 3]
+    with pytest.raises(ValueError, match="3 panels"):
+        plot_study_boxes(table, "rms:a_p", facet="speed", ax=plt.subplots()[1])
+    plt.close("all")
+
+
+def test_speed_plot_labels_its_bands(table):
     speed = plot_study_speed(table, "tyre_load_ratio", ax=plt.subplots()[1])
     assert isinstance(speed, control.ControlPlot)
-    assert len(speed.axes[0, 0].get_lines()) == 2 and len(speed.lines[0, 0]) == 2
+    assert len(speed.lines[0, 0]) == 3             # passive, sky x 2 gains (one road)
     assert [mcolors.to_hex(line.get_color()) for line in speed.lines[0, 0]] == \
-        [mrcontrol.analysis.controller_color(c) for c in ("passive", "sky")]
+        [mrcontrol.analysis.controller_color(c) for c in ("passive", "sky", "sky")]
+    texts = [t.get_text() for t in speed.legend.get_texts()]
+    assert texts[3:] == [f"{label}: p5-p95" for label in texts[:3]]
+    bands = speed.axes[0, 0].collections
+    assert len(bands) == 3 and all(0 < b.get_alpha() < 0.5 for b in bands)
     assert speed.figure is speed.axes[0, 0].figure
     plt.close("all")
-    with pytest.raises(ValueError, match="no metric column"):
-        study_summary(table, metrics=["vdv:a_p"])
+
+
+def test_summary_of_a_two_speed_study_has_a_speed_column():
+    spec = StudySpec(["passive"], [{"kind": "iso8608", "class": "C", "length": 50.0}],
+                     speeds=[10.0, 20.0], seeds=3, metrics=["rms:a_p"], **FAST)
+    summary = study_summary(run_study(spec, progress=False))
+    assert summary.index.names == ["controller", "road", "speed"]
+    assert summary.index.get_level_values("speed").tolist() == [10.0, 20.0]
+    assert summary[("rms:a_p", "n")].tolist() == [3, 3]
 
 
 def test_study_function_and_to_pandas():
@@ -317,3 +358,38 @@ def _check_registered_kind(builders, kind):
         mrcontrol.studies.register_road_kind("my step", kind)
     with pytest.raises(TypeError, match="kind must be a RoadKind"):
         mrcontrol.studies.register_road_kind("other", lambda speed, seed: None)
+
+
+def test_chunks_of_equal_cost_and_resume_reports_reused_chunks(tmp_path, capsys):
+    from mrcontrol.studies.plan import TARGET_CHUNKS, chunk_costs, study_chunks
+
+    spec = StudySpec(["passive", "constant_0A", "fuzzy"],
+                     [{"kind": "iso8608", "class": c, "length": 50.0} for c in "ABCD"],
+                     speeds=[10.0, 20.0, 30.0], seeds=56, metrics=["rms:a_p"], **FAST)
+    chunks = study_chunks(spec, 256)
+    costs = chunk_costs(spec, chunks)
+    # Every scenario once, in order; chunks of about one TARGET_CHUNKS-th of the cost,
+    # so an expensive controller's chunks hold fewer scenarios.
+    assert [s for _, a, b, _ in chunks for s in range(a, b)] == \
+        [s for g in mrcontrol.studies.plan.study_plan(spec) for s in range(g.size)]
+    assert len(chunks) >= TARGET_CHUNKS and costs.max() <= 1.25 * costs.min()
+    sizes = {spec.controllers[mrcontrol.studies.plan.study_plan(spec)[g].controller].name:
+             b - a for g, a, b, _ in chunks}
+    assert sizes["passive"] > sizes["constant_0A"] > sizes["fuzzy"]
+    assert max(b - a for _, a, b, _ in study_chunks(spec, 16)) == 16   # chunk_size caps
+    # A resumed study says how many chunks it reused.
+    small = small_spec(controllers=["passive"], params={}, seeds=1)
+    path = tmp_path / "study.toml"
+    path.write_text(small.to_toml())
+    args = argparse.Namespace(spec=str(path), scheduler=None, output=str(tmp_path / "out"),
+                              overwrite=False, chunk_size=1)
+    assert study_command(args) == 0
+    assert "resumed" not in capsys.readouterr().out
+    (tmp_path / "out" / "part-000001.parquet").unlink()
+    assert study_command(args) == 0
+    assert "resumed: 2 of 3 chunks reused from " + str(tmp_path / "out") in \
+        capsys.readouterr().out
+    table = read_study(tmp_path / "out")
+    again = run_study(small, chunk_size=1, output=tmp_path / "out", progress=False)
+    assert again.attrs["reused_chunks"] == again.attrs["chunks"] == 3
+    pd.testing.assert_frame_equal(again, table)

@@ -5,18 +5,28 @@
 dask), :mod:`.spec` (:class:`StudySpec`, plain data and TOML),
 :mod:`.plan`, :mod:`.builders`, :mod:`.parts` (how a spec becomes chunks of
 simulations), :mod:`.store` (the output folder) and :mod:`.results`
-(summaries and plots of a study's table).
+(summaries of a study's table) and :mod:`.result_plots` (its plots).
 """
 
-from . import builders, comparison, comparison_plots, results, run, spec, tuning  # noqa: F401
+from . import (  # noqa: F401
+    builders,
+    comparison,
+    comparison_plots,
+    result_plots,
+    results,
+    run,
+    spec,
+    tuning,
+)
 from .builders import RoadKind, register_damper_kind, register_road_kind
 from .comparison import *  # noqa: F403
 from .comparison_plots import *  # noqa: F403
+from .result_plots import *  # noqa: F403
 from .results import *  # noqa: F403
 from .run import *  # noqa: F403
 from .spec import *  # noqa: F403
 from .tuning import *  # noqa: F403
 
 __all__ = [*comparison.__all__, *comparison_plots.__all__, *tuning.__all__, *run.__all__,
-           *spec.__all__, *results.__all__, "RoadKind", "register_road_kind",
-           "register_damper_kind"]
+           *spec.__all__, *results.__all__, *result_plots.__all__, "RoadKind",
+           "register_road_kind", "register_damper_kind"]

@@ -8,6 +8,15 @@ random), numbered in row-major order, seed fastest. A factor that does not
 act on a group is not multiplied in, and its column is empty (NaN/<NA>)
 there. A *chunk* is a run of consecutive scenarios of one group: one closed
 loop, one :func:`mrcontrol.simulate_batch` call, described by four integers.
+
+Chunks are sized by their estimated cost, so that workers finish together:
+a scenario costs the relative cost of its controller's loop on its engine
+(:data:`RELATIVE_COSTS`, passive = 1; every scenario of a study has the
+same number of steps), and each group is cut into chunks of about one
+``1 / TARGET_CHUNKS`` of the study's cost (no more than ``chunk_size``
+scenarios, no fewer than 8 unless the group is smaller). The layout
+depends on the spec, the chunk size and the engine alone -- never on the
+number of workers -- so a rerun finds the same chunks and resumes.
 """
 
 from __future__ import annotations
@@ -20,11 +29,28 @@ import numpy as np
 
 from .builders import ROAD_KINDS, build_loop, build_road, draw_parameter, loop_parameters
 
-__all__ = ["Group", "study_plan", "study_chunks", "run_chunk", "factor_columns"]
+__all__ = ["Group", "study_plan", "study_chunks", "chunk_costs", "run_chunk", "factor_columns",
+           "RELATIVE_COSTS", "TARGET_CHUNKS"]
 
 # Smallest padded batch of the JAX engine (chunks are padded to a power of two,
-# so that few batch shapes are compiled).
+# so that few batch shapes are compiled), and fewest scenarios of a chunk cut
+# from a larger group.
 _MIN_PADDED = 8
+
+#: Relative cost of one scenario-step of a controller's closed loop, per engine
+#: (the passive car = 1), by registry name; ``"default"`` for any other
+#: controller. Measured by ``python benchmarks/bench_study.py --part costs``
+#: (numpy: 1 s scenarios on ISO C, the road's generation included).
+RELATIVE_COSTS = {
+    "numpy": {"passive": 1.0, "constant_0A": 2.0, "constant_max": 2.0, "fuzzy": 4.8,
+              "default": 3.3},
+    "jax": {"passive": 1.0, "constant_0A": 1.0, "constant_max": 1.0, "fuzzy": 1.5,
+            "default": 1.1},
+}
+
+#: Chunks a study is cut into when its cost allows (``chunk_size`` caps their
+#: scenarios): enough that a few workers each get several, and finish together.
+TARGET_CHUNKS = 32
 
 
 @dataclass(frozen=True)
@@ -107,14 +133,46 @@ def study_plan(spec):
     return tuple(groups)
 
 
-def study_chunks(spec, chunk_size):
+@functools.lru_cache(maxsize=16)
+def _engines(spec):
+    """The engine each controller of a study runs on (cached per spec)."""
+    from ..engine.graph import system_graph
+    from ..engine.prepare import choose_engine
+
+    return tuple(choose_engine(spec.engine, system_graph(build_loop(c, spec.damper)))
+                 for c in spec.controllers)
+
+
+@functools.lru_cache(maxsize=16)
+def _scenario_costs(spec):
+    """Relative cost of one scenario of each group (see :data:`RELATIVE_COSTS`)."""
+    engines = _engines(spec)
+    out = []
+    for group in study_plan(spec):
+        table = RELATIVE_COSTS.get(engines[group.controller], RELATIVE_COSTS["numpy"])
+        name = spec.controllers[group.controller].name
+        out.append(float(table.get(name, table["default"])))
+    return tuple(out)
+
+
+def study_chunks(spec, chunk_size, target=TARGET_CHUNKS):
     """The chunks of a study: ``(group, start, stop, padded)`` tuples.
+
+    Each group is cut into chunks of about equal estimated cost (see the
+    module docstring): ``min(cost / target, chunk_size x cheapest scenario)``
+    each, so that an expensive controller's chunks hold fewer scenarios.
+    On the numpy engine a group is cut into equal parts; on the JAX engine
+    into chunks of a power of two (the last one padded), so that a worker
+    compiles few batch shapes.
 
     Parameters
     ----------
     spec : StudySpec
     chunk_size : int
         Most scenarios per chunk.
+    target : int, optional
+        Number of chunks aimed at where ``chunk_size`` allows more scenarios
+        per chunk (:data:`TARGET_CHUNKS`).
 
     Returns
     -------
@@ -123,13 +181,41 @@ def study_chunks(spec, chunk_size):
         size rounded up to a power of two (at least 8, at most
         ``chunk_size``), so that a worker compiles few shapes.
     """
+    groups, costs = study_plan(spec), _scenario_costs(spec)
+    engines = _engines(spec)
+    total = sum(g.size * c for g, c in zip(groups, costs))
+    per_chunk = min(total / target, chunk_size * min(costs, default=1.0))
     chunks = []
-    for gi, group in enumerate(study_plan(spec)):
-        for start in range(0, group.size, chunk_size):
-            stop = min(start + chunk_size, group.size)
+    for gi, (group, cost) in enumerate(zip(groups, costs)):
+        ideal = max(_MIN_PADDED, per_chunk / cost)
+        if engines[group.controller] == "jax":
+            length = min(chunk_size, group.size, 1 << (int(ideal).bit_length() - 1))
+            bounds = list(range(0, group.size, length)) + [group.size]
+        else:
+            pieces = max(math.ceil(group.size / chunk_size), round(group.size / ideal), 1)
+            bounds = [k * group.size // pieces for k in range(pieces + 1)]
+        for start, stop in zip(bounds[:-1], bounds[1:]):
             padded = min(chunk_size, max(_MIN_PADDED, 1 << (stop - start - 1).bit_length()))
             chunks.append((gi, start, stop, max(padded, stop - start)))
     return chunks
+
+
+def chunk_costs(spec, chunks):
+    """Estimated relative cost of each chunk (scenarios x :data:`RELATIVE_COSTS`).
+
+    Parameters
+    ----------
+    spec : StudySpec
+    chunks : list of tuple of int
+        From :func:`study_chunks`.
+
+    Returns
+    -------
+    numpy.ndarray
+        One cost per chunk, in units of one passive scenario.
+    """
+    costs = _scenario_costs(spec)
+    return np.array([(stop - start) * costs[gi] for gi, start, stop, _ in chunks], dtype=float)
 
 
 def _factors(spec, group, start, stop):

@@ -1,10 +1,12 @@
 """Studies: controller x road x speed x parameter x seed sweeps as tidy tables.
 
 :func:`study` (or :func:`run_study` on a :class:`~mrcontrol.StudySpec`)
-enumerates the scenarios of a study, runs them in chunks -- each chunk one
-controller on one road, one :func:`mrcontrol.simulate_batch` call --
-in-process or on a ``dask.distributed`` cluster, and returns one row per
-scenario. With ``output=`` each finished chunk is written to disk at once
+enumerates the scenarios of a study, runs them in chunks -- each chunk
+scenarios of one controller on one road, one :func:`mrcontrol.simulate_batch`
+call, sized by its estimated cost so that workers finish together
+(:func:`mrcontrol.studies.plan.study_chunks`) -- in-process or on a
+``dask.distributed`` cluster, and returns one row per scenario. With
+``output=`` each finished chunk is written to disk at once
 (:mod:`mrcontrol.studies.store`), and a rerun of the same study skips the
 chunks already there, so an interrupted study resumes.
 
@@ -23,10 +25,10 @@ import uuid
 import numpy as np
 
 from ..blocks.checks import file_path, integer, positive
-from .plan import factor_columns, run_chunk, study_chunks, study_plan
+from .plan import chunk_costs, factor_columns, run_chunk, study_chunks, study_plan
 from .progress import progress_bar
 from .spec import DEFAULT_STUDY_METRICS, StudySpec
-from .store import StudyOutput, read_manifest, read_parts
+from .store import MANIFEST, StudyOutput, read_manifest, read_parts
 
 __all__ = ["study", "run_study", "read_study"]
 
@@ -101,7 +103,10 @@ def study(controllers, roads=None, speeds=(20.0,), params=None, seeds=(0,), dura
         Columns ``scenario``, ``controller``, ``road`` (categorical, in the
         spec's order), ``speed``, one per parameter, ``seed`` (nullable
         integer), one per metric; a factor that does not act on a scenario
-        is empty there. ``attrs`` holds the ``factors`` and ``metrics``.
+        is empty there. ``attrs`` holds the ``factors`` and ``metrics``,
+        and, with ``output``, ``chunks`` (the study's number of chunks) and
+        ``reused_chunks`` (those found finished in ``output`` and not run
+        again).
 
     Raises
     ------
@@ -176,8 +181,12 @@ def run_study(spec, *, client=None, chunk_size=DEFAULT_CHUNK_SIZE, output=None,
     if on_chunk is not None and not callable(on_chunk):
         raise TypeError(f"on_chunk must be a callable or None, got {type(on_chunk).__name__}")
     chunks = study_chunks(spec, chunk_size)
-    store = None if output is None else StudyOutput(file_path(output, "output"), spec,
-                                                    chunk_size, len(chunks), overwrite)
+    store = None
+    if output is not None:
+        output = file_path(output, "output")
+        if not overwrite:
+            _check_layout(output, spec, chunk_size, len(chunks))
+        store = StudyOutput(output, spec, chunk_size, len(chunks), overwrite)
     finished = store.done() if store is not None else set()
     todo = [i for i in range(len(chunks)) if i not in finished]
     parts = {}
@@ -204,10 +213,33 @@ def run_study(spec, *, client=None, chunk_size=DEFAULT_CHUNK_SIZE, output=None,
         bar.close()
     table = store.read() if store is not None else \
         pd.concat([parts[i] for i in sorted(parts)], ignore_index=True)
-    if len(table) != total:
-        raise RuntimeError(f"the study has {total} scenarios but {len(table)} rows were "
-                           "collected")
-    return tidy_table(table, spec)
+    scenarios = np.sort(table["scenario"].to_numpy())
+    if len(table) != total or not np.array_equal(scenarios, np.arange(total)):
+        where = f"; run it again with overwrite=True to replace {str(output)!r}" \
+            if store is not None else ""
+        raise RuntimeError(f"the study has {total} scenarios but {len(table)} rows "
+                           f"({len(set(scenarios))} distinct scenarios) were collected{where}")
+    out = tidy_table(table, spec)
+    if store is not None:
+        out.attrs.update(chunks=len(chunks), reused_chunks=len(finished))
+    return out
+
+
+def _check_layout(output, spec, chunk_size, n_chunks):
+    """Refuse an output of this study whose chunks were cut otherwise (another version)."""
+    if not (output / MANIFEST).is_file():
+        return
+    try:
+        have = read_manifest(output)
+    except ValueError:
+        return              # not a study's output: StudyOutput says so
+    same = have.get("digest") == spec.digest() and have.get("chunk_size") == chunk_size
+    if same and have.get("chunks") != n_chunks:
+        raise ValueError(f"output {str(output)!r} holds this study cut into "
+                         f"{have.get('chunks')} chunks, not {n_chunks} (written by another "
+                         "version of mrcontrol, or on another engine); its chunks cannot be "
+                         "reused: pass overwrite=True (mrcontrol study --overwrite) or "
+                         "choose another output")
 
 
 def _connect(address, timeout):
@@ -235,8 +267,11 @@ def _run_distributed(spec, chunks, todo, client, record, retries, connect_timeou
                         f"None, got {type(client).__name__}")
     token = f"mrcontrol-study-{spec.digest()[:10]}-{uuid.uuid4().hex[:6]}"
     pending = {}
+    costs = chunk_costs(spec, chunks)
     try:
-        for i in todo:
+        # The costliest first (dask runs tasks in the order they were submitted): the
+        # last tasks to start are the cheap ones, and the workers finish together.
+        for i in sorted(todo, key=lambda i: -costs[i]):
             future = client.submit(run_chunk, spec, chunks[i], key=f"{token}-{i}",
                                    retries=retries, pure=False)
             pending[future] = i
@@ -373,6 +408,9 @@ def study_command(args):
         return 130
     print(f"{len(table)} scenarios, {len(spec.controllers)} controller(s) x "
           f"{len(spec.roads)} road(s)" + (f"; results in {output}" if output else ""))
+    if table.attrs.get("reused_chunks"):
+        print(f"resumed: {table.attrs['reused_chunks']} of {table.attrs['chunks']} chunks "
+              f"reused from {output}")
     print(study_summary(table, percentiles=(95,)).to_string(float_format="{:.4g}".format))
     if "passive" in table["controller"].cat.categories and len(spec.controllers) > 1:
         print("\nchange against passive (%, mean over paired scenarios):")
