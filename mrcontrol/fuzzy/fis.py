@@ -306,7 +306,8 @@ def read_fis(path):
         If ``path`` is not a string or path-like (an integer would be taken
         for an open file descriptor).
     ValueError
-        If the file is not UTF-8 text; else see :func:`parse_fis`.
+        If the file is not UTF-8 text, or as :func:`parse_fis` (the message
+        names the file and the line).
     OSError
         If the file cannot be read (missing, a directory, no permission).
     """
@@ -316,7 +317,10 @@ def read_fis(path):
             text = fh.read()
     except UnicodeDecodeError as error:
         raise ValueError(f"path {os.fspath(path)!r} is not UTF-8 text: {error}") from None
-    return parse_fis(text)
+    try:
+        return parse_fis(text)
+    except ValueError as error:     # the same message, naming the file
+        raise ValueError(f".fis file {os.fspath(path)!r}, {error}") from None
 
 
 def _check_path(path, argument="path"):

@@ -16,7 +16,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import scipy.signal
 
 from ..blocks.checks import at_most, choice, integer, positive, real
 
@@ -48,8 +47,17 @@ class Road:
         raise NotImplementedError
 
     def __call__(self, t):
-        """Road height (m) at time(s) ``t`` (s); a scalar for a scalar."""
+        """Road height (m) at time(s) ``t`` (s); a scalar for a scalar.
+
+        Raises
+        ------
+        ValueError
+            If a time is not finite (NaN or infinite).
+        """
         t_arr = np.asarray(t, dtype=float)
+        bad = ~np.isfinite(t_arr)
+        if bad.any():
+            raise ValueError(f"t must be finite times (s), got {float(t_arr[bad].flat[0])!r}")
         out = self.height(t_arr)
         return float(out) if t_arr.ndim == 0 else out
 
@@ -72,6 +80,19 @@ def _finite_times(times, arguments):
         raise ValueError(f"{arguments} put the road's features beyond any finite time; "
                          "choose values of ordinary magnitude")
     return times
+
+
+def _turns(x):
+    """Phase ``x`` (cycles, finite) reduced exactly to ``(-1, 1)``: ``2 pi x`` stays finite."""
+    return np.fmod(x, 1.0)
+
+
+def _resolvable(duration, arguments):
+    """``duration`` (s) if a double resolves it (>= the smallest normal); else a ``ValueError``."""
+    if not duration >= np.finfo(float).tiny:
+        raise ValueError(f"{arguments} give the road a feature of {duration:.3g} s, too short "
+                         "to resolve in double precision; choose values of ordinary magnitude")
+    return duration
 
 
 class _Step(Road):
@@ -100,20 +121,22 @@ class _Bumps(Road):
             spacing, f"spacing (at least the length, {self.length:g} m)")
         if self.spacing < self.length:
             raise ValueError(f"spacing must be >= {self.length:g} (the length), got {spacing!r}")
-        self.duration = self.length / self.speed
+        self.duration = _resolvable(self.length / self.speed, "length and speed")
+        self.period = self.spacing / self.speed      # >= duration
         with np.errstate(over="ignore", invalid="ignore"):
-            starts = self.t0 + np.arange(count) * (self.spacing / self.speed)
+            starts = self.t0 + np.arange(count) * self.period
         self.breakpoints = _finite_times(
             tuple(sorted({float(v) for v in (*starts, *(starts + self.duration))})),
             "length, speed, spacing and t0")
         # 40 steps per bump keep the haversine's curvature resolved.
-        self.max_step = self.duration / 40.0
+        self.max_step = _resolvable(self.duration / 40.0, "length and speed")
 
     def height(self, t):
-        distance = self.speed * (t - self.t0)
-        index = np.floor(distance / self.spacing)
-        phase = (distance - index * self.spacing) / self.length
-        inside = (index >= 0) & (index < self.count) & (phase <= 1.0)
+        end = self.breakpoints[-1]      # in time, on times clipped to the train: no overflow
+        tau = np.clip(t, self.t0, end) - self.t0
+        index = np.floor(tau / self.period)
+        phase = np.clip((tau - index * self.period) / self.duration, 0.0, None)
+        inside = (t >= self.t0) & (t <= end) & (index < self.count) & (phase <= 1.0)
         return np.where(
             inside, 0.5 * self.bump_height * (1.0 - np.cos(2.0 * np.pi * phase)), 0.0)
 
@@ -132,18 +155,21 @@ class _Pothole(Road):
         self.speed = positive(speed, "speed")
         self.t0 = real(t0, "t0", low=0.0)
         self.edge = real(edge, "edge", low=0.0, high=self.length / 2)
+        self.duration = _resolvable(self.length / self.speed, "length and speed")
         marks = (0.0, self.edge, self.length - self.edge, self.length)
         self.breakpoints = _finite_times(tuple(sorted({self.t0 + m / self.speed for m in marks})),
                                          "length, speed and t0")
         # Ten steps per rim; the simulator also cuts the run at every rim.
-        self.max_step = self.edge / self.speed / 10.0 if self.edge > 0 else math.inf
+        self.max_step = (_resolvable(self.edge / self.speed / 10.0, "edge and speed")
+                         if self.edge > 0 else math.inf)
 
     def height(self, t):
-        distance = self.speed * (t - self.t0)
-        # Distance to the nearer rim, as a fraction of the edge: >= 1 on the flat bottom.
-        rim = np.minimum(distance, self.length - distance)
-        ramp = np.clip(rim / self.edge, 0.0, 1.0) if self.edge > 0 else np.ones_like(rim)
-        inside = (distance > 0.0) & (distance < self.length)
+        end = self.t0 + self.duration   # s: fraction of the length, on clipped times
+        s = (np.clip(t, self.t0, end) - self.t0) / self.duration
+        rim = np.clip(np.minimum(s, 1.0 - s), 0.0, None)    # to the nearer rim; ramp: 1 inside
+        edge = self.edge / self.length
+        ramp = np.minimum(rim, edge) / edge if edge > 0 else np.ones_like(rim)
+        inside = (t > self.t0) & (t < end) & (s > 0.0) & (s < 1.0)
         return np.where(inside, -0.5 * self.depth * (1.0 - np.cos(np.pi * ramp)), 0.0)
 
     def __repr__(self):
@@ -165,8 +191,12 @@ class _Sine(Road):
 
     def height(self, t):
         inside = (t >= self.t0) & (t <= self.end)
-        return np.where(inside, self.amplitude * np.sin(
-            2.0 * np.pi * self.frequency * (t - self.t0)), 0.0)
+        tau = np.clip(t, self.t0, self.end) - self.t0
+        with np.errstate(over="ignore"):     # f tau beyond the doubles: tau by periods first
+            cycles = self.frequency * tau
+        cycles = np.where(np.isfinite(cycles), cycles,
+                          self.frequency * np.fmod(tau, 1.0 / self.frequency))
+        return np.where(inside, self.amplitude * np.sin(2.0 * np.pi * _turns(cycles)), 0.0)
 
     def __repr__(self):
         return _repr("sine_road", amplitude=self.amplitude, frequency=self.frequency,
@@ -182,14 +212,32 @@ class _Chirp(Road):
         self.t0 = real(t0, "t0", low=0.0)
         self.method = choice(method, "method", ("linear", "logarithmic"))
         self.breakpoints = _finite_times((self.t0, self.t0 + self.duration), "duration and t0")
-        self.max_step = 1.0 / (20.0 * max(self.f_start, self.f_end))
+        f_max = max(self.f_start, self.f_end)
+        _finite_times((2.0 * np.pi * f_max * self.duration,), "f_start, f_end and duration")
+        self.max_step = 1.0 / (20.0 * f_max)
+
+    def cycles(self, tau):
+        """Phase (cycles) at ``tau`` in ``[0, duration]`` s, :func:`scipy.signal.chirp`'s.
+
+        No intermediate overflows: the phase is at most ``max(f) * duration``.
+        """
+        f0, s = self.f_start, tau / self.duration
+        if self.method == "linear":
+            return tau * (f0 + 0.5 * (self.f_end - f0) * s)
+        rate = math.log(self.f_end) - math.log(f0)     # log of the frequency ratio
+        if rate == 0.0:
+            return f0 * tau
+        x = rate * s
+        # f(s) - f0, with f(s) = f0 exp(x) <= max(f_start, f_end); expm1 where x is small.
+        rise = np.where(x <= 1.0, f0 * np.expm1(np.minimum(x, 1.0)),
+                        np.exp(math.log(f0) + np.maximum(x, 1.0)) - f0)
+        return self.duration * rise / rate
 
     def height(self, t):
-        tau = t - self.t0
-        inside = (tau >= 0.0) & (tau <= self.duration)
-        # phi = -90 degrees turns scipy's cosine into a sine that starts at zero.
-        wave = scipy.signal.chirp(np.clip(tau, 0.0, self.duration), self.f_start,
-                                  self.duration, self.f_end, method=self.method, phi=-90.0)
+        inside = (t >= self.t0) & (t <= self.t0 + self.duration)
+        tau = np.clip(np.clip(t, self.t0, None) - self.t0, 0.0, self.duration)
+        # A sine that starts at zero (scipy's chirp with phi = -90 degrees).
+        wave = np.sin(2.0 * np.pi * _turns(self.cycles(tau)))
         return np.where(inside, self.amplitude * wave, 0.0)
 
     def __repr__(self):

@@ -17,9 +17,11 @@ a number (fixed), a list (a factor of those values) or a distribution
 from __future__ import annotations
 
 import hashlib
+import itertools
 import json
 import numbers
 import os
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -44,12 +46,23 @@ from .parts import (
     normalise_roads,
     normalise_seeds,
 )
-from .toml_files import read_toml, write_toml
+from .plan import study_plan
+from .toml_files import read_profile, read_text, read_toml, write_toml
 
-__all__ = ["StudySpec"]
+__all__ = ["StudySpec", "MAX_SCENARIOS"]
 
 #: Metrics of a study when none are given (valid for any duration).
 DEFAULT_STUDY_METRICS = ("rms:a_p", "rms:a_s", "rms:suspension_travel", "tyre_load_ratio")
+
+#: Most scenarios of a study (and values of one factor), checked before any is enumerated:
+#: ten million scenarios are days of simulation and a table of gigabytes.
+MAX_SCENARIOS = 10**7
+
+
+def _too_many(count, what):
+    return ValueError(f"{what} would give {count} scenarios, more than the limit of "
+                      f"{MAX_SCENARIOS} (mrcontrol.studies.spec.MAX_SCENARIOS); split the "
+                      "study or give fewer values")
 
 #: What each factor accepts: the types of a single item, and words for the message.
 _FACTORS = {
@@ -69,9 +82,47 @@ def _factor(value, name):
     if isinstance(value, singles) and not isinstance(value, (bool, np.bool_)):
         return value
     try:
-        return sequence(value, name)
+        count = len(value) if hasattr(value, "__len__") else None
+        if count is not None and count > MAX_SCENARIOS:      # before anything is listed
+            raise _too_many(count, f"{name} ({count} values)")
+        if count is None and isinstance(value, Iterator):   # at most the limit + 1 items
+            value = itertools.islice(value, MAX_SCENARIOS + 1)
+        items = sequence(value, name)
     except TypeError:
         raise TypeError(f"{name} must be {accepted}, got {type(value).__name__}") from None
+    if len(items) > MAX_SCENARIOS:
+        raise _too_many(f"more than {MAX_SCENARIOS}", f"{name} (an iterator of more values)")
+    return items
+
+
+def _check_conflicts(controllers, roads):
+    """Refuse the loose forms that say one thing twice (neither may be silently dropped)."""
+    if isinstance(controllers, dict):
+        for label, item in controllers.items():
+            if isinstance(item, dict) and item.get("label", label) != label:
+                raise ValueError(f"controllers[{label!r}] also gives label {item['label']!r}; "
+                                 "a controller table's key is its label: give one of them")
+    for k, road in enumerate([roads] if isinstance(roads, dict) else
+                             roads if isinstance(roads, (list, tuple)) else []):
+        if isinstance(road, dict) and "class" in road and "road_class" in road:
+            raise ValueError(f"roads[{k}] gives both 'class' and 'road_class' (the same "
+                             "option); give one of them")
+
+
+def _read_road_file(road, base):
+    """Replace a measured road's ``file`` (relative to ``base``) by its profile."""
+    kind = road.get("kind")
+    if kind != "measured":
+        raise ValueError(f"road {road.get('label', kind)!r}: 'file' is an option of a "
+                         f"'measured' road only, not of a {kind!r} road")
+    both = [k for k in ("distance", "height") if k in road]
+    if both:
+        raise ValueError(f"measured road {road.get('label', kind)!r} gives both 'file' and "
+                         f"{' and '.join(map(repr, both))}; give the profile one way only")
+    name = road.pop("file")
+    if not isinstance(name, str):
+        raise TypeError(f"measured road 'file' must be a path (a string), got {name!r}")
+    road["distance"], road["height"] = read_profile(base / name)
 
 
 @dataclass(frozen=True)
@@ -147,6 +198,7 @@ class StudySpec:
         def put(name, value):
             object.__setattr__(self, name, value)
 
+        _check_conflicts(self.controllers, self.roads)
         speeds = _factor(self.speeds, "speeds")
         speeds = (speeds,) if isinstance(speeds, numbers.Real) else speeds
         put("controllers", normalise_controllers(_factor(self.controllers, "controllers")))
@@ -156,7 +208,10 @@ class StudySpec:
             raise TypeError("params must be a dict {key: number | list | distribution}, got "
                             f"{type(self.params).__name__}")
         put("params", normalise_params(self.params))
-        put("seeds", normalise_seeds(_factor(self.seeds, "seeds")))
+        seeds = _factor(self.seeds, "seeds")
+        if isinstance(seeds, numbers.Integral) and seeds > MAX_SCENARIOS:
+            raise _too_many(int(seeds), f"seeds={int(seeds)}")
+        put("seeds", normalise_seeds(seeds))
         put("metrics", normalise_metrics(_factor(self.metrics, "metrics")))
         put("damper", normalise_damper(self.damper))
         put("duration", positive(self.duration, "duration"))
@@ -194,6 +249,9 @@ class StudySpec:
                                  "of numbers or a distribution")
             if p.distribution is not None:
                 DISTRIBUTIONS[p.distribution].check(p.options.to_dict(), f"params[{p.name!r}]")
+        count = sum(group.size for group in study_plan(self))
+        if count > MAX_SCENARIOS:
+            raise _too_many(count, "this study's factors")
         from ..metrics.registry import get_metric
 
         for name in self.metrics:
@@ -257,10 +315,14 @@ class StudySpec:
         ValueError
             For an unknown key (the message lists the accepted ones) or an
             invalid value (as the constructor).
+        TypeError
+            If ``data`` is not a dict, or a value has the wrong type.
         """
+        if not isinstance(data, Mapping):
+            raise TypeError(f"data must be a dict of a study's keys, got {type(data).__name__}")
         data = dict(data)
         accepted = [f for f in cls.__dataclass_fields__]
-        unknown = sorted(set(data) - set(accepted))
+        unknown = sorted(set(data) - set(accepted), key=repr)
         if unknown:
             raise ValueError(f"unknown study key(s) {', '.join(map(repr, unknown))}; the "
                              f"accepted keys are {', '.join(accepted)}")
@@ -298,22 +360,36 @@ class StudySpec:
         Raises
         ------
         ValueError
-            For malformed TOML (with the line) or an invalid study.
+            For malformed TOML (with the line), a file that is not UTF-8
+            text, a measured road that gives both ``file`` and arrays, a
+            malformed profile, or an invalid study; the message names the
+            file.
+        TypeError
+            If ``source`` is not a str or path, or a value has the wrong type.
         OSError
             If a path cannot be read.
         """
-        text, base = source, Path.cwd()
+        if not isinstance(source, (str, os.PathLike)):
+            raise TypeError("source must be a path to a .toml file (str or os.PathLike) or "
+                            f"TOML text (str), got {type(source).__name__}")
+        text, base, where = source, Path.cwd(), "the study text"
         is_path = isinstance(source, os.PathLike) or (
-            isinstance(source, str) and "\n" not in source and "=" not in source)
+            "\n" not in source and "=" not in source and source.strip() != "")
         if is_path:
             path = Path(source)
-            text, base = path.read_text(encoding="utf-8"), path.parent
-        data = read_toml(text)
-        for road in data.get("roads", []) or []:
-            if isinstance(road, dict) and "file" in road:
-                profile = np.loadtxt(base / road.pop("file"), delimiter=",", ndmin=2)
-                road["distance"], road["height"] = profile[:, 0], profile[:, 1]
-        return cls.from_dict(data)
+            text, base, where = read_text(path, "study file"), path.parent, f"{str(path)!r}"
+        data = read_toml(text, where)
+        try:
+            roads = data.get("roads")
+            for road in [roads] if isinstance(roads, dict) else roads or []:
+                if isinstance(road, dict) and "file" in road:
+                    _read_road_file(road, base)
+            return cls.from_dict(data)
+        except (TypeError, ValueError) as error:
+            if not is_path:
+                raise
+            kind = TypeError if isinstance(error, TypeError) else ValueError
+            raise kind(f"study file {where}: {error}") from None
 
     def digest(self):
         """A SHA-256 hex digest of the spec (same study, same digest).

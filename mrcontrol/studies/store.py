@@ -11,14 +11,24 @@ always complete; a rerun of the same study skips the chunks whose parts
 exist. ``pandas.read_parquet("results.parquet")`` reads the whole table
 (the manifest's leading ``_`` hides it from Parquet readers), and
 :func:`mrcontrol.read_study` reads it back with the study's column types.
+Both readers here check what they read -- the manifest's JSON, its keys and
+spec, each part's columns and values -- and refuse a damaged or foreign file
+with a ``ValueError`` that names it.
 """
 
 from __future__ import annotations
 
 import json
+import numbers
 import os
 import re
 from pathlib import Path
+
+import numpy as np
+
+from .plan import factor_columns, study_plan
+from .spec import StudySpec
+from .toml_files import read_text
 
 __all__ = ["StudyOutput", "MANIFEST", "FORMAT"]
 
@@ -84,9 +94,10 @@ class StudyOutput:
 
     def _read_manifest(self):
         try:
-            return json.loads((self.path / MANIFEST).read_text(encoding="utf-8"))
+            manifest = json.loads((self.path / MANIFEST).read_text(encoding="utf-8"))
         except (OSError, ValueError):
             return None
+        return manifest if isinstance(manifest, dict) else None
 
     def _write_manifest(self):
         temporary = self.path / (MANIFEST + ".tmp")
@@ -139,34 +150,158 @@ class StudyOutput:
         return read_parts(self.path)
 
 
+def _part_error(part, text):
+    return ValueError(f"study part {str(part)!r} {text}; it is damaged or not a part of this "
+                      "study: delete it (the study reruns its chunk) or read another output")
+
+
+def _check_part(part, table, spec, columns, scenarios):
+    """``table`` if it holds rows of ``spec``'s study; else a ``ValueError`` naming ``part``."""
+    import pandas as pd
+
+    missing = [c for c in columns if c not in table.columns]
+    extra = [str(c) for c in table.columns if c not in columns]
+    if missing or extra:
+        raise _part_error(part, f"has the columns of another table (missing: "
+                                f"{', '.join(missing) or 'none'}; unexpected: "
+                                f"{', '.join(extra[:5]) or 'none'})")
+    for name in columns:
+        values = table[name]
+        if name == "speed" and not (values.isin(spec.speeds) | values.isna()).all():
+            bad = values[~(values.isin(spec.speeds) | values.isna())].iloc[0]
+            raise _part_error(part, f"has speed {bad!r}, not one of the study's "
+                                    f"({', '.join(map(str, spec.speeds))} m/s)")
+        if name in ("controller", "road"):
+            labels = [c.label for c in (spec.controllers if name == "controller"
+                                        else spec.roads)]
+            bad = ~values.isin(labels)
+            if bad.any():
+                raise _part_error(part, f"has {name} {values[bad].iloc[0]!r}, not one of the "
+                                        f"study's ({', '.join(labels)})")
+            continue
+        if not pd.api.types.is_numeric_dtype(values) or pd.api.types.is_bool_dtype(values):
+            raise _part_error(part, f"has non-numeric values in column {name!r} "
+                                    f"({values.dtype})")
+        numbers_ = values.to_numpy(dtype=float, na_value=np.nan)
+        if np.isinf(numbers_).any():
+            raise _part_error(part, f"has infinite values in column {name!r}")
+        if name in ("scenario", "seed"):
+            low = 0 if name == "scenario" else -1
+            if np.isnan(numbers_).any() or (numbers_ != np.round(numbers_)).any() or \
+                    (numbers_ < low).any():
+                raise _part_error(part, f"has values in column {name!r} that are not "
+                                        f"integers >= {low}")
+    if (table["scenario"] >= scenarios).any():
+        raise _part_error(part, f"numbers scenarios up to {int(table['scenario'].max())}; the "
+                                f"study has {scenarios}")
+    return table
+
+
 def read_parts(path):
-    """Concatenate the parts of an output directory (private helper).
+    """Concatenate the parts of an output directory, each checked against its manifest.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A study's output directory.
 
     Returns
     -------
     pandas.DataFrame
-    """
-    import pandas as pd
-
-    parts = sorted(p for p in Path(path).iterdir() if _PART.match(p.name))
-    if not parts:
-        raise ValueError(f"output {str(path)!r} holds no finished chunk")
-    return pd.concat([pd.read_parquet(p) for p in parts], ignore_index=True)
-
-
-def read_manifest(path):
-    """The manifest of an output directory.
 
     Raises
     ------
     ValueError
-        If ``path`` is not a study's output.
+        If ``path`` is not a study's output (see :func:`read_manifest`),
+        holds no finished chunk, or a part is not a Parquet file of this
+        study's rows (wrong columns, non-numeric or infinite values, labels
+        or scenario numbers that are not the study's, a scenario twice).
+    OSError
+        If a part cannot be read.
     """
-    try:
-        manifest = json.loads((Path(path) / MANIFEST).read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        manifest = None
-    if not isinstance(manifest, dict) or manifest.get("format") != FORMAT:
+    import pandas as pd
+
+    manifest = read_manifest(path)
+    spec = StudySpec.from_dict(manifest["spec"])
+    columns = ["scenario", *factor_columns(spec), *spec.metrics]
+    scenarios = sum(group.size for group in study_plan(spec))
+    parts = sorted(p for p in Path(path).iterdir()
+                   if _PART.match(p.name) and int(_PART.match(p.name).group(1))
+                   < manifest["chunks"])
+    if not parts:
+        raise ValueError(f"output {str(path)!r} holds no finished chunk")
+    tables = []
+    for part in parts:
+        with open(part, "rb"):      # an unreadable file is an OSError, as any
+            pass
+        try:
+            table = pd.read_parquet(part)
+        except (ValueError, TypeError, OSError) as error:
+            raise _part_error(part, f"is not a readable Parquet file ({error})") from None
+        tables.append(_check_part(part, table, spec, columns, scenarios))
+    table = pd.concat(tables, ignore_index=True)
+    twice = table["scenario"].duplicated()
+    if twice.any():
+        raise ValueError(f"output {str(path)!r}: scenario {int(table['scenario'][twice].iloc[0])}"
+                         " appears in two parts; delete the damaged parts (their chunks rerun)")
+    return table
+
+
+def _integer(value, low):
+    return isinstance(value, numbers.Integral) and not isinstance(value, bool) and value >= low
+
+
+def read_manifest(path):
+    """The manifest of an output directory, checked.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A study's output directory.
+
+    Returns
+    -------
+    dict
+        ``format``, ``digest``, ``chunk_size``, ``chunks`` and ``spec`` (a
+        dict that :meth:`StudySpec.from_dict` accepts).
+
+    Raises
+    ------
+    ValueError
+        If ``path`` is not a study's output (no manifest), or its manifest
+        is not UTF-8 JSON, not an object, of another format, or lacks a key
+        or has one of the wrong type, or its spec is not a valid study (the
+        message names the file and what is wrong).
+    OSError
+        If the manifest exists but cannot be read.
+    """
+    file = Path(path) / MANIFEST
+    if not file.is_file():
         raise ValueError(f"{str(path)!r} is not the output of a study (no {MANIFEST} of "
                          f"format {FORMAT!r})")
+    where = f"study manifest {str(file)!r}"
+    try:
+        manifest = json.loads(read_text(file, "study manifest"))
+    except (json.JSONDecodeError, RecursionError) as error:
+        error = error if isinstance(error, ValueError) else "nested too deeply"
+        raise ValueError(f"{where} is not valid JSON ({error}); it is damaged: run the study "
+                         "again with overwrite=True") from None
+    if not isinstance(manifest, dict):
+        raise ValueError(f"{where} holds a JSON {type(manifest).__name__}, not an object "
+                         "with the keys format, digest, chunk_size, chunks and spec")
+    if manifest.get("format") != FORMAT:
+        raise ValueError(f"{where} is not of format {FORMAT!r} (format "
+                         f"{manifest.get('format')!r})")
+    for key, ok, accepted in [("digest", lambda v: isinstance(v, str), "a string"),
+                              ("chunk_size", lambda v: _integer(v, 1), "an integer >= 1"),
+                              ("chunks", lambda v: _integer(v, 0), "an integer >= 0"),
+                              ("spec", lambda v: isinstance(v, dict), "an object")]:
+        if key not in manifest:
+            raise ValueError(f"{where} has no {key!r}")
+        if not ok(manifest[key]):
+            raise ValueError(f"{where}: {key!r} must be {accepted}, got {manifest[key]!r:.60}")
+    try:
+        StudySpec.from_dict(manifest["spec"])
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{where}: its spec is not a valid study: {error}") from None
     return manifest
