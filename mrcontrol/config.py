@@ -32,8 +32,12 @@ WORKERS_VARIABLE = "MRCONTROL_JAX_WORKERS"
 _INITIAL = {
     # integration step (s) of the fixed-step engines when no block asks for less
     "engine.step": 1e-3,
-    # largest result (outputs and states) one simulation may allocate, in bytes
+    # largest result (outputs and states) one simulation may allocate, in bytes;
+    # also the limit of its step grid (mrcontrol.engine.check_work)
     "engine.max_result_bytes": 4 * 2**30,
+    # most work one simulation may take: integration steps x scenarios x states
+    # (mrcontrol.engine.check_work); 1e11 is minutes for a large JAX batch
+    "engine.max_work": 1e11,
     # threads that run the JAX engine's chunks: None for $MRCONTROL_JAX_WORKERS or the cores
     "engine.jax_workers": None,
     # most scenarios in one chunk of the JAX engine
@@ -79,6 +83,7 @@ def _solver(value):
 _CHECKS = {
     "engine.step": lambda v: _positive_real(v, "step"),
     "engine.max_result_bytes": lambda v: _positive_integer(v, "max_result_bytes"),
+    "engine.max_work": lambda v: _positive_real(v, "max_work"),
     "engine.jax_workers": lambda v: None if v is None else _positive_integer(v, "jax_workers"),
     "engine.jax_chunk": lambda v: _positive_integer(v, "jax_chunk"),
     "engine.solver": _solver,

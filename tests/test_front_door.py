@@ -48,7 +48,25 @@ BAD_INPUT = {
                             TypeError, "use mrcontrol.simulate_batch"),
     "unknown input": ({"inputs": {"i_cmd": 1.0}}, ValueError, "no input 'i_cmd'"),
     "dt above duration": ({"dt": 2.0}, ValueError, "dt must be <= duration"),
+    "inputs as a list": ({"inputs": ["i_cmd", 1.0]}, TypeError,
+                         "inputs must be a dict {input name: number or road}, got list"),
 }
+
+
+@pytest.mark.parametrize("params", [{"plant_m_s": 1e-300}, {"plant_c_s": 1e308}],
+                         ids=["tiny mass", "huge damping"])
+def test_a_diverging_response_is_the_same_error_on_every_engine(params):
+    # valid but extreme parameters: the states overflow within a step of the road's
+    # step; python-control's solver gives up (it used to be a RuntimeError), the
+    # fixed-step engines' outputs are not finite, and no engine warns on the way
+    for engine in ENGINES:
+        if engine == "jax" and "jax" not in mrcontrol.engine.available_engines():
+            continue
+        with pytest.raises(ValueError, match=r"the response of 'plant' diverged") as info:
+            mrcontrol.simulate(mrcontrol.quarter_car(), mrcontrol.step(0.02, 0.02), 0.05,
+                               engine=engine, params=params)
+        assert f"(simulated with engine {engine!r})" in str(info.value)
+        assert "t = 0.02" in str(info.value)
 
 
 def _error(engine, kwargs):

@@ -10,15 +10,21 @@ with JAX, :mod:`.reference` with python-control's adaptive solver between
 the problem's breakpoints; :mod:`.response` turns any engine's arrays into
 the same response. :mod:`.simulation` and :mod:`.batch` are the front
 doors, :func:`simulate` (one scenario, any engine) and
-:func:`simulate_batch` (many, numpy or JAX).
+:func:`simulate_batch` (many, numpy or JAX). :mod:`.guards` refuses work
+too large to run (:func:`check_work`) and bad solver options before
+anything runs; :mod:`.convergence` checks a fixed step by halving it
+(:func:`step_convergence`).
 """
 
 from .backends import ENGINES, available_engines
 from .batch import simulate_batch
+from .convergence import StepConvergence, step_convergence
 from .graph import AlgebraicLoopError, sampled_blocks, system_graph
+from .guards import check_work
 from .simulation import DEFAULT_SOLVER_OPTIONS, simulate
 from .solvers import SOLVERS, ButcherTableau, get_solver
 
 __all__ = ["simulate", "simulate_batch", "DEFAULT_SOLVER_OPTIONS", "ENGINES",
            "available_engines", "system_graph", "sampled_blocks", "AlgebraicLoopError",
-           "SOLVERS", "ButcherTableau", "get_solver"]
+           "SOLVERS", "ButcherTableau", "get_solver", "check_work", "step_convergence",
+           "StepConvergence"]

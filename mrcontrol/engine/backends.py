@@ -105,12 +105,21 @@ def _prime_allocator():
 def run_numpy(problem):
     """Integrate with numpy, one Python loop over the sub-steps.
 
+    Floating-point overflow is not warned of: a response that diverges is
+    reported once, by its non-finite outputs
+    (:func:`~mrcontrol.engine.response.engine_response`), as on every engine.
+
     Returns
     -------
     outputs : numpy.ndarray, shape (n_rows, N, n_samples)
     states : numpy.ndarray, shape (n_states, N, n_samples), or None
     """
     _prime_allocator()
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        return _integrate_numpy(problem)
+
+
+def _integrate_numpy(problem):
     derivative, outputs, sample = make_functions(problem.graph, np)
     grid, rows, params, flags = problem.grid, problem.rows, problem.params, problem.sample_flags
     solver = problem.solver

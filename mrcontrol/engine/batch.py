@@ -91,7 +91,9 @@ def simulate_batch(system, roads, duration, *, params=None, engine=None, outputs
     ValueError
         Raised before any simulation for an unknown engine, solver or parameter key,
         an out-of-range value, mismatched per-scenario lengths, ``n < 1``,
-        an empty road list, or results that would not fit in memory; after
+        an empty road list, results that would not fit in memory or work
+        above ``mrcontrol.config.defaults["engine.max_work"]``
+        (:func:`mrcontrol.engine.check_work`); after
         it, if the response is not finite (the message names the signal,
         scenario and time).
     TypeError

@@ -3,8 +3,9 @@
 Every check runs before any simulation: the engine name, the parameter keys
 (python-control's ``<block>_<name>`` keys, an unknown one is an error that
 lists the valid ones) and values (each block's own constructor rule, per
-scenario), the scenario count, the roads, the initial state, the grid, and
-the memory the results will need.
+scenario), the scenario count, the roads, the initial state, the grid, the
+memory the results will need, and the work and memory of the integration
+(:func:`~mrcontrol.engine.guards.check_work`).
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from ..roads.profiles import check_road
 from .backends import ENGINES, Problem, available_engines, is_warm
 from .core import TimeGrid, sample_flags, sample_instants
 from .graph import system_graph
+from .guards import check_work
 from .solvers import get_solver
 
 __all__ = ["default_step", "choose_engine", "choose_solver",
@@ -326,6 +328,15 @@ def prepare(system, roads, duration, *, n=None, params=None, inputs=None, x0=Non
                          "cannot be simulated; choose a larger sample_time")
     breaks |= sample_instants(duration, periods)
     breaks = sorted(b for b in breaks if 0 < b < duration)
+    # the work and the step grid's memory, before the grid is built: the grid's
+    # times, the stage times and the inputs at each node of the scheme
+    # (a breakpoint between the grid's steps adds one)
+    nodes, ratio = len(tableau.nodes) if tableau is not None else 3, max(round(dt / step), 1)
+    extra = sum(abs(b * ratio / dt - round(b * ratio / dt)) > 1e-9 * ratio for b in breaks)
+    check_work(math.floor(duration / dt + 1e-9) * ratio + extra,
+               count, system.nstates, step_bytes=8 * (4 + nodes * (1 + len(labels))),
+               caller="simulate" if single else "simulate_batch",
+               hint="a larger step (step=), a shorter duration or fewer scenarios")
     grid = TimeGrid(duration, dt, step, breaks)
     flags = sample_flags(grid, periods)
     return {"graph": graph, "engine": engine, "grid": grid, "sources": sources,

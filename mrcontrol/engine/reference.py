@@ -16,7 +16,9 @@ import math
 import control
 import numpy as np
 
+from .guards import check_method, check_solve_ivp_options, check_work
 from .prepare import sample_road
+from .response import diverged
 
 __all__ = ["DEFAULT_SOLVER_OPTIONS", "solver_options", "pieces", "run_reference"]
 
@@ -28,22 +30,25 @@ DEFAULT_SOLVER_OPTIONS = {"method": "RK45", "rtol": 1e-6, "atol": 1e-9}
 _MIN_INPUT_SAMPLES = 200
 
 
-def solver_options(method=None, options=None):
+def solver_options(method=None, options=None, nstates=None):
     """:data:`DEFAULT_SOLVER_OPTIONS` with ``options`` merged over them and ``method`` set.
+
+    ``options`` is checked by :func:`~mrcontrol.engine.guards.check_solve_ivp_options`
+    (``nstates``: the length of an array tolerance).
 
     Raises
     ------
     TypeError
-        If ``method`` is not a string or ``options`` not a dict.
+        If ``method`` is neither a method name nor an ``OdeSolver`` subclass, or
+        ``options`` is not a dict.
+    ValueError
+        If an option is unknown or out of its range, or the method unknown.
     """
-    if method is not None and not isinstance(method, str):
-        raise TypeError(f"solve_ivp_method must be the name of a scipy.integrate.solve_ivp "
-                        f"method (e.g. 'RK45', 'LSODA'), got {method!r}")
-    if options is not None and not isinstance(options, dict):
-        raise TypeError(f"solve_ivp_kwargs must be a dict of scipy.integrate.solve_ivp "
-                        f"options, got {type(options).__name__}")
+    if method is not None:
+        method = check_method(method)
     merged = dict(DEFAULT_SOLVER_OPTIONS)
-    merged.update(options or {})
+    if options is not None:
+        merged.update(check_solve_ivp_options(options, nstates))
     if method is not None:
         merged["method"] = method
     return merged
@@ -100,11 +105,16 @@ def run_reference(spec, method=None, options=None):
     for source in spec["sources"].values():
         if not isinstance(source, float):
             step_limit = min(step_limit, dt if source.max_step is None else source.max_step)
+    parts = pieces(spec)
+    # solve_ivp takes at least four steps per piece, and at least one per max_step
+    check_work(sum(max(4, math.ceil((end - start) / step_limit)) for start, end in parts),
+               1, system.nstates, caller="simulate (engine 'python-control')",
+               hint="a larger solve_ivp_kwargs['max_step'] (a plain-callable road also "
+                    "bounds the step by dt: a larger dt) or a shorter duration")
     state = spec["x0"][:, 0]
     params = spec["given_params"]
     y = np.empty((system.noutputs, 1, t_out.size))
     x = np.empty((system.nstates, 1, t_out.size))
-    parts = pieces(spec)
     done = 0
     for k, (start, end) in enumerate(parts):
         last = k == len(parts) - 1
@@ -116,10 +126,20 @@ def run_reference(spec, method=None, options=None):
         t_sample[-1] = np.nextafter(end, start)
         keep = (t_out >= start) & ((t_out <= end) if last else (t_out < end))
         t_eval = np.unique(np.concatenate([t_out[keep], [end]]))
-        response = control.input_output_response(
-            system, t_in, _inputs_at(spec, t_sample), state, params=params,
-            evaluation_times=t_eval, return_states=True,
-            solve_ivp_kwargs=dict(options, max_step=min(step_limit, length / 4.0)))
+        inputs = _inputs_at(spec, t_sample)
+        # a state that overflows ends in solve_ivp's failure, reported as every engine's
+        # divergence (the numpy engine's values are checked afterwards, not warned of)
+        try:
+            with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+                response = control.input_output_response(
+                    system, t_in, inputs, state, params=params,
+                    evaluation_times=t_eval, return_states=True,
+                    solve_ivp_kwargs=dict(options, max_step=min(step_limit, length / 4.0)))
+        except RuntimeError as error:
+            if "solve_ivp failed" not in str(error):
+                raise
+            raise diverged(system, spec, f" between t = {start:.6g} and {end:.6g} s: "
+                                         f"scipy's {error}") from error
         states = np.atleast_2d(response.states)
         state = states[:, -1]
         n_keep = int(keep.sum())

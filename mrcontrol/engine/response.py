@@ -12,7 +12,20 @@ from __future__ import annotations
 import control
 import numpy as np
 
-__all__ = ["engine_response"]
+__all__ = ["engine_response", "diverged"]
+
+
+def diverged(system, spec, detail):
+    """The one error of every engine for a response that diverged: a ``ValueError``.
+
+    ``detail`` says where (``": output(s) 'x_p' not finite at t = 0.1 s"``);
+    the message names the system and the engine and how to proceed.
+    """
+    hint = "tighten solve_ivp_kwargs" if spec["engine"] == "python-control" \
+        else "reduce step"
+    return ValueError(
+        f"the response of {system.name!r} diverged{detail} (simulated with engine "
+        f"{spec['engine']!r}); check the parameters and inputs, or {hint}")
 
 
 def engine_response(system, spec, y, x, *, multi_trace, inputs=None):
@@ -43,17 +56,15 @@ def engine_response(system, spec, y, x, *, multi_trace, inputs=None):
     time = spec["grid"].time
     # a sum is finite when every value is (one pass, no mask of the whole
     # result); only where it is not (or overflows) are the values searched
-    if not np.isfinite(np.sum(y)) and (bad := ~np.isfinite(y)).any():
+    with np.errstate(over="ignore", invalid="ignore"):
+        total = np.sum(y)
+    if not np.isfinite(total) and (bad := ~np.isfinite(y)).any():
         col = int(np.argmax(bad.any(axis=(0, 1))))          # the earliest time
         rows_bad, traces = np.nonzero(bad[:, :, col])
         where = f" in scenario {traces[0]}" if multi_trace else ""
         names = ", ".join(repr(labels[r]) for r in sorted(set(rows_bad)))
-        hint = "tighten solve_ivp_kwargs" if spec["engine"] == "python-control" \
-            else "reduce step"
-        raise ValueError(
-            f"the response of {system.name!r} diverged{where}: output(s) {names} not "
-            f"finite at t = {time[col]:.6g} s (simulated with engine {spec['engine']!r}); "
-            f"check the parameters and inputs, or {hint}")
+        raise diverged(system, spec, f"{where}: output(s) {names} not finite at "
+                                     f"t = {time[col]:.6g} s")
     if not multi_trace:
         y, x = y[:, 0], (None if x is None else x[:, 0])
     # python-control's constructor copies its arrays (np.array); the engine's

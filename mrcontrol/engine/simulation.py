@@ -74,14 +74,17 @@ def simulate(system, road, duration, *, engine=None, params=None, dt=1e-3, step=
         Initial state; zero (rest at static equilibrium) by default.
     road_input : str, optional
         Name of the road input, default ``"x_r"``.
-    solve_ivp_method : str, optional
+    solve_ivp_method : str or scipy.integrate.OdeSolver subclass, optional
         Integration method of :func:`scipy.integrate.solve_ivp` (python-control
         engine); default ``"RK45"``. Use ``"LSODA"`` or ``"Radau"`` for stiff
         systems.
     solve_ivp_kwargs : dict, optional
         Further solver options (python-control engine), merged over
-        :data:`DEFAULT_SOLVER_OPTIONS`. A ``max_step`` given here is still
-        capped by the road's own limit.
+        :data:`DEFAULT_SOLVER_OPTIONS`: ``method``, ``rtol`` (finite, >=
+        100 machine epsilons), ``atol`` (finite, > 0; a number or one value
+        per state), ``first_step`` and ``max_step`` (finite, > 0); another
+        key is an error. A ``max_step`` given here is still capped by the
+        road's own limit.
     solver : str or ButcherTableau, optional
         Fixed-step scheme of the numpy and JAX engines: ``"rk4"``,
         ``"bosh3"``, ``"heun"`` (:data:`mrcontrol.engine.solvers.SOLVERS`) or
@@ -102,9 +105,13 @@ def simulate(system, road, duration, *, engine=None, params=None, dt=1e-3, step=
         parameter name is unknown, a parameter holds several values, the
         engine is unknown or cannot run the system, solver options are given
         to a fixed-step engine or ``step`` to the python-control engine,
-        the results would not fit in memory, the road or an input is not
-        finite, or the response is not finite (the message names the first
-        non-finite signal and its time).
+        a solver option is unknown or out of range, the results would not
+        fit in memory, the work would exceed
+        ``mrcontrol.config.defaults["engine.max_work"]``
+        (:func:`mrcontrol.engine.check_work`), the road or an input is not
+        finite, or the response diverged (the message, the same on every
+        engine, names the first non-finite signal and its time, or on the
+        python-control engine the piece where its solver failed).
     TypeError
         If ``system`` is not a python-control I/O system, ``road`` is not
         callable (or is a list of roads), or an input is an array or a list.
@@ -123,7 +130,8 @@ def simulate(system, road, duration, *, engine=None, params=None, dt=1e-3, step=
         raise ValueError(f"solve_ivp_method and solve_ivp_kwargs apply to the python-control "
                          f"engine only; the {engine!r} engine takes step=")
     if engine == "python-control":
-        solver_options(solve_ivp_method, solve_ivp_kwargs)          # checked before anything
+        solver_options(solve_ivp_method, solve_ivp_kwargs,          # checked before anything
+                       getattr(system, "nstates", None))
         if step is not None:
             raise ValueError("step applies to the fixed-step engines ('numpy', 'jax'); the "
                              "python-control engine chooses its own steps: bound them with "
