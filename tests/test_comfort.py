@@ -292,3 +292,98 @@ def test_damper_power_of_a_viscous_damper():
     assert damper_power(resp) == pytest.approx(1500 * 0.3**2 / 2, rel=1e-3)
     with pytest.raises(ValueError, match="unknown signal 'F_MR'"):
         damper_power(_response(t, v_rel=v))
+
+
+# --- no NaN or infinity from finite input: powers of the samples are taken scaled ---------
+
+def _sine(amplitude, seconds=4.0, dt=1e-3, frequency=3.0):
+    return amplitude * np.sin(2 * np.pi * frequency * np.arange(round(seconds / dt)) * dt)
+
+
+@pytest.mark.parametrize("measure", [weighted_rms, vdv, mtvv, crest_factor])
+@pytest.mark.parametrize("weighting", ["Wk", None])
+def test_comfort_measures_scale_with_huge_and_tiny_samples(measure, weighting):
+    # Every measure but the crest factor is homogeneous of degree 1 in the samples, so
+    # 1e160 and 1e-160 times a sine give 1e160 and 1e-160 times its value, to rounding
+    # (the weighting filter runs on the samples divided by their peak; its states are
+    # the same numbers).
+    reference = measure(_sine(1.0), weighting=weighting, dt=1e-3)
+    degree = 0 if measure is crest_factor else 1
+    for scale in (1e160, 1e-160, 1e300):
+        value = measure(_sine(scale), weighting=weighting, dt=1e-3)
+        assert math.isfinite(value)
+        assert value == pytest.approx(reference * scale**degree, rel=1e-12)
+
+
+def test_running_rms_of_huge_samples():
+    time, level = running_rms(_sine(1e200), weighting=None, dt=1e-3)
+    assert np.all(np.isfinite(level)) and level.max() == pytest.approx(1e200 / math.sqrt(2),
+                                                                       rel=1e-3)
+
+
+def test_vdv_beyond_the_float_range_is_refused():
+    # A sine of 1e308 for 40 s has a VDV of 1e308 (3 * 40 / 8)^(1/4) ~ 2e308: not a float.
+    with pytest.raises(ValueError, match="VDV .*overflows the float range"):
+        vdv(_sine(1e308, seconds=40.0), weighting=None, dt=1e-3)
+
+
+def test_crest_factor_is_at_least_one_and_refuses_a_zero_signal():
+    # A constant is its own RMS: 1, not below it by rounding.
+    assert crest_factor(np.full(4000, 0.1), weighting=None, dt=1e-3) >= 1.0
+    assert crest_factor(np.full(4000, 0.1), weighting=None, dt=1e-3) == pytest.approx(1.0)
+    with pytest.raises(ValueError, match="identically zero; it has no crest factor"):
+        crest_factor(np.zeros(4000), dt=1e-3)
+    batch = control.TimeResponseData(np.arange(4000) * 1e-3,
+                                     np.stack([_sine(1.0), np.zeros(4000)])[np.newaxis],
+                                     output_labels=["a_p"], issiso=False)
+    with pytest.raises(ValueError, match=r"\(trace 1\) is identically zero"):
+        crest_factor(batch, "a_p")
+
+
+def test_a_sample_period_beyond_the_float_range_is_refused():
+    with pytest.raises(ValueError, match="longer than the float range"):
+        vdv(np.ones(10), weighting=None, dt=1e308)     # 9e308 s to the last sample
+
+
+def test_tyre_load_ratio_refuses_a_load_too_small_for_the_ratio():
+    resp = control.TimeResponseData(np.arange(3.0), [1.0, -1.0, 1.0],
+                                    output_labels=["tyre_force"], issiso=False)
+    assert tyre_load_ratio(resp, static_load=2.0) == pytest.approx(0.5)
+    for load in (1e-310, 5e-324):
+        with pytest.raises(ValueError, match="static load .* too small .* overflows"):
+            tyre_load_ratio(resp, static_load=load)
+    # Masses that round to a zero load (to 1e-9 N) keep their exact, positive load.
+    tiny = {"plant_m_p": 1e-12, "plant_m_s": 1e-12, "plant_m_us": 1e-12}
+    assert static_tyre_load(params=tiny) == pytest.approx(3e-12 * 9.81, rel=1e-3)
+    assert static_tyre_load(params=tiny) > 0
+
+
+def test_tyre_off_ground_time_near_the_float_limit():
+    # Force and load near 1.8e308: their sum would overflow; the crossing shares are
+    # those of the halved values, exact.
+    t = np.array([0.0, 1.0, 2.0])
+    resp = control.TimeResponseData(t, [1.7e308, -1.7e308, 0.0], output_labels=["tyre_force"],
+                                    issiso=False)
+    # lift -(F + L) = [-2.7, 0.7, -1.0] e308: 0.7 / 3.4 of the first step, 0.7 / 1.7 of the
+    # second.
+    assert tyre_off_ground_time(resp, static_load=1e308) == pytest.approx(0.7 / 3.4 + 0.7 / 1.7)
+
+
+def test_damper_power_of_huge_and_tiny_signals():
+    t = np.arange(5.0)
+    def power(force, velocity):
+        return damper_power(control.TimeResponseData(
+            t, np.vstack([force * np.ones(5), velocity * np.sin(t)]),
+            output_labels=["F_MR", "v_rel"], issiso=False))
+    reference = power(1.0, 1.0)
+    assert power(1e200, 1e-200) == pytest.approx(reference, rel=1e-12)
+    assert power(1e-150, 1e-150) == pytest.approx(reference * 1e-300, rel=1e-12)
+    with pytest.raises(ValueError, match="overflows the float range"):
+        power(1e200, 1e200)
+
+
+def test_a_weighted_signal_beyond_the_float_range_is_refused():
+    # Wk amplifies 6.2 Hz by 1.054: a 1.75e308 sine there weights to 1.84e308, not a float.
+    t = np.arange(4000) * 1e-3
+    with pytest.raises(ValueError, match="Wk-weighted signal overflows the float range"):
+        apply_weighting(1.75e308 * np.sin(2 * np.pi * 6.18 * t), dt=1e-3)

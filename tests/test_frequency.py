@@ -113,3 +113,117 @@ def test_a_loop_that_has_not_settled_is_reported(passive):
     with pytest.warns(UserWarning, match="had not settled at 1.6"):
         stepped_sine_transmissibility(passive, [1.6716], 0.01, cycles=2, settle_cycles=2,
                                       settle_time=0.0)
+
+
+def test_array_params_would_change_the_car_per_frequency_and_are_refused(passive):
+    # params apply to every frequency: one car. An array of values is not broadcast silently.
+    with pytest.raises(ValueError, match=r"params\['plant_m_s'\] holds 2 values.*every "
+                                         "frequency.*simulate_batch"):
+        stepped_sine_transmissibility(passive, [4, 8], 0.01, params={"plant_m_s": [300, 400]})
+    roads = [mrcontrol.iso8608_road("C", 20.0, 400.0, seed=s) for s in range(2)]
+    with pytest.raises(ValueError, match=r"params\['plant_m_s'\] holds 2 values.*every road"):
+        random_road_transmissibility(passive, roads, 2.0,
+                                     params={"plant_m_s": np.array([300.0, 400.0])})
+
+
+def test_one_value_in_an_array_counts_as_that_value(passive):
+    # As in mrcontrol.simulate: [400.0] is 400.0, for every frequency.
+    heavy = stepped_sine_transmissibility(passive, [4.0], 0.01, params={"plant_m_s": [400.0]},
+                                          settle_time=5.0)
+    car = mrcontrol.QuarterCarParams().replace(m_s=400.0)
+    linear = transmissibility(car, outputs=["x_p"], omega=heavy.omega).complex
+    # 5 s of settling leaves 0.1 % (measured 0.12 %); the paper's car (350 kg) is 14 % off.
+    assert np.allclose(heavy.complex, linear, rtol=5e-3)
+
+
+@pytest.mark.parametrize("frequencies,kwargs,match", [
+    ([1e-12], {}, "15,000,000,000,000,000 integration step"),
+    ([1e-12, 4.0], {}, "x 2 scenario"),
+    ([1e-310], {}, "beyond the float range"),
+    ([4.0], {"step": 1e-12}, "state updates, more than the limit"),
+    ([1e308], {}, "frequencies: the highest frequency .* below the float range"),
+    ([4.0], {"cycles": 10**400}, r"cycles must be an integer in \[1, 1e\+06\]"),
+    ([4.0], {"step": 1e300}, "dt = 1e.300 s .*longer than the test"),
+])
+def test_a_sweep_that_would_cost_too_much_is_refused_at_once(passive, frequencies, kwargs,
+                                                             match):
+    # 1e-12 Hz settles for 10 periods, 1e13 s: 1.5e16 steps of 1 ms, refused before any
+    # array is allocated, with the cost and the limit's key in the message.
+    with pytest.raises(ValueError, match=match):
+        stepped_sine_transmissibility(passive, frequencies, 0.01, **kwargs)
+
+
+def test_a_random_road_sweep_that_would_cost_too_much_is_refused(passive):
+    road = mrcontrol.iso8608_road("C", 20.0, 400.0, seed=0)
+    with pytest.raises(ValueError, match="random_road_transmissibility would take .* state "
+                                         "updates"):
+        random_road_transmissibility(passive, road, 5.0, dt=1e-12)
+    with pytest.raises(ValueError, match="holds 2 samples .* at least 16"):
+        random_road_transmissibility(passive, road, 1.0, discard=0.999)
+
+
+@pytest.mark.parametrize("road", [lambda t: 0.0 * t, lambda t: 0.1 + 0.0 * t,
+                                  mrcontrol.step(0.05, 0.5)])
+def test_a_road_without_excitation_is_refused(passive, road):
+    # Zero, constant, or constant once the start-up (1 s) is discarded: a zero spectrum,
+    # whose H1 would be 0/0 at every frequency.
+    with pytest.raises(ValueError, match="the road has no excitation"):
+        random_road_transmissibility(passive, road, 4.0)
+
+
+def test_random_road_h1_does_not_depend_on_the_roads_scale(passive):
+    # H1 and the coherence are scale-free: 1e160 m and 1e-160 m roads (whose spectra
+    # would overflow or underflow) give the gains of the road itself. The car is linear
+    # and both runs take the same steps (the road's max_step is kept), so they agree to
+    # rounding.
+    road = mrcontrol.iso8608_road("C", 20.0, 400.0, seed=0)
+    reference = random_road_transmissibility(passive, road, 2.0, discard=0.5)
+    for scale in (1e160, 1e-160):
+        frd = random_road_transmissibility(passive, _Scaled(road, scale), 2.0, discard=0.5)
+        assert np.all(np.isfinite(frd.complex)) and np.all(np.isfinite(frd.coherence))
+        # Measured: gains within 1e-9, coherence within 1.3e-6 (bins of low coherence,
+        # where it is a small difference of sums).
+        assert np.allclose(frd.complex, reference.complex, rtol=1e-7)
+        assert np.allclose(frd.coherence, reference.coherence, rtol=1e-5, atol=1e-9)
+
+
+class _Scaled(mrcontrol.roads.profiles.Road):
+    """A road times a number, with the road's step limit and breakpoints."""
+
+    def __init__(self, road, scale):
+        self.road, self.scale = road, scale
+        self.max_step, self.breakpoints = road.max_step, tuple(road.breakpoints)
+
+    def height(self, t):
+        return self.scale * self.road(t)
+
+
+def _zero_output_system():
+    # No states, one output that ignores the road: gain 0 at every frequency.
+    return control.nlsys(None, lambda t, x, u, params: np.zeros(1), inputs=["x_r"],
+                         outputs=["y"], name="deaf")
+
+
+def test_an_output_that_stays_zero_has_no_distortion_and_zero_coherence():
+    # The fit leaves nothing: distortion 0, not 0/0; no output power: coherence 0.
+    deaf = _zero_output_system()
+    frd = stepped_sine_transmissibility(deaf, [10.0], 0.01, outputs=["y"], cycles=2,
+                                        settle_cycles=2, settle_time=0.5, engine="numpy")
+    assert frd.complex.ravel()[0] == 0 and frd.distortion.ravel()[0] == 0.0
+    road = mrcontrol.iso8608_road("C", 20.0, 400.0, seed=0)
+    h1 = random_road_transmissibility(deaf, road, 1.5, outputs=["y"], discard=0.5,
+                                      engine="numpy")
+    assert np.all(h1.complex == 0) and np.all(h1.coherence == 0)
+
+
+def test_conflicting_arguments_of_the_loop_plot_are_refused(passive_frd):
+    road = mrcontrol.iso8608_road("C", 20.0, 400.0, seed=0)
+    with pytest.raises(ValueError, match="frequencies and amplitude are those of stepped"):
+        plot_loop_transmissibility(["passive"], amplitude=0.02, roads=[road])
+    with pytest.raises(ValueError, match="frequencies and amplitude are those of stepped"):
+        plot_loop_transmissibility(["passive"], frequencies=[1.0, 2.0], roads=[road])
+    with pytest.raises(ValueError, match="duration is the simulated time of the random"):
+        plot_loop_transmissibility(["passive"], duration=5.0)
+    with pytest.raises(ValueError, match="amplitude, params describe.* measured already"):
+        plot_loop_transmissibility({"p": passive_frd}, amplitude=0.02,
+                                   params={"plant_m_s": 300.0})

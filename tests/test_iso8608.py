@@ -1,5 +1,6 @@
 """ISO 8608 random roads and measured profiles."""
 
+import math
 import pickle
 import time
 
@@ -96,11 +97,33 @@ def test_evaluation_is_fast():
 
 
 def test_psd_function():
-    assert iso8608_psd(0.1, "A") == pytest.approx(16e-6)
-    assert iso8608_psd(0.2, "h") == pytest.approx(262144e-6 / 4)
-    np.testing.assert_allclose(iso8608_psd([0.1, 1.0], "C"), [256e-6, 2.56e-6])
+    assert iso8608_psd("A", 0.1) == pytest.approx(16e-6)
+    assert iso8608_psd("h", 0.2) == pytest.approx(262144e-6 / 4)
+    assert iso8608_psd(road_class="B", n=0.1) == pytest.approx(64e-6)
+    np.testing.assert_allclose(iso8608_psd("C", [0.1, 1.0]), [256e-6, 2.56e-6])
     with pytest.raises(ValueError, match="n must be > 0"):
-        iso8608_psd(0.0)
+        iso8608_psd("C", 0.0)
+
+
+@pytest.mark.parametrize("args", [(0.1, "C"), (0.1,), (np.array([0.1, 1.0]), "C"),
+                                  (1.0, 2.0)])
+def test_psd_old_argument_order_is_refused(args):
+    # iso8608_psd(n, road_class) was the former order: never a silently wrong value.
+    with pytest.raises(TypeError, match=r"road class first.*iso8608_psd\(road_class, n\)"):
+        iso8608_psd(*args)
+    with pytest.raises(TypeError, match="n .* is required"):
+        iso8608_psd("C")
+
+
+def test_psd_beyond_the_float_range_is_refused():
+    # G_d(1e-300) = 2.56e-4 * 1e598 overflows; the message says where the range ends.
+    lowest = 0.1 * math.sqrt(256e-6 / np.finfo(float).max)
+    with pytest.raises(ValueError, match=f"below n = {lowest:.3g}"):
+        iso8608_psd("C", 1e-300)
+    assert math.isfinite(iso8608_psd("C", 1.01 * lowest))
+    assert iso8608_psd("C", 1e300) == 0.0             # underflows to its limit, 0
+    with pytest.raises(ValueError, match="beyond the float range"):
+        iso8608_psd("A", 1e-3, waviness=200.0)
 
 
 @pytest.mark.parametrize("args,kwargs,error,match", [
@@ -144,3 +167,9 @@ def test_measured_road():
 def test_measured_road_rejects_bad_input(distance, height, speed, error, match):
     with pytest.raises(error, match=match):
         measured_road(distance, height, speed)
+
+
+def test_a_road_whose_spectrum_leaves_the_float_range_is_refused():
+    # w = 10 down to n = 5e-301 cycles/m: G_d there is ~1e3000, its amplitude not a float.
+    with pytest.raises(ValueError, match="beyond the float range at the road's lowest"):
+        iso8608_road("C", 20.0, 1e300, n_min=0.0, n_max=1e-295, waviness=10.0)

@@ -63,3 +63,10 @@ def test_table_prints_and_serialises():
         PerformanceTable({"a": {"x": 1.0}}, baseline="b")
     with pytest.raises(ValueError, match="metrics"):
         PerformanceTable({"a": {"x": 1.0}, "b": {"y": 1.0}})
+
+
+def test_rms_neither_overflows_nor_underflows():
+    # Squares of 1e200 overflow and of 1e-200 underflow; the RMS is taken scaled by the peak.
+    for scale in (1e200, 1e-200, 5e-324):
+        assert rms([scale, -scale]) == pytest.approx(scale, rel=1e-12)
+    assert rms([0.0, 0.0]) == 0.0

@@ -270,7 +270,7 @@ def _templates():
         "read_fis": ("missing.fis",), "parse_fis": (m.fuzzy.format_fis(fis),),
         "format_fis": (fis,),
         "TracedResponse": (np.zeros(3), {"a": np.zeros(3)}),
-        "iso8608_psd": (0.1,), "iso8608_road": ("C", 20.0, 10.0),
+        "iso8608_psd": ("C", 0.1), "iso8608_road": ("C", 20.0, 10.0),
         "measured_road": ([0.0, 1.0, 2.0], [0.0, 0.01, 0.0], 10.0),
         "paper_metrics": (resp,), "improvement_percent": (1.0, 2.0),
         "rms_reduction": (np.ones(3),), "peak_reduction": (np.ones(3),),

@@ -22,28 +22,25 @@ import control
 import numpy as np
 import scipy.signal
 
-from ..blocks.checks import integer, positive, real, real_array, sequence
-from ..controllers import CONTROLLERS
+from ..blocks.checks import integer, positive, real, real_array
 from ..engine.batch import simulate_batch
+from ..engine.guards import check_work
 from ..engine.prepare import default_step
-from ..loop.closedloop import closed_loops
-from ..model.signals import OUTPUT_NAMES, check_signal_names
+from ..metrics.basic import rms_reduction
+from ..model.signals import check_signal_names
 from ..roads.profiles import check_road, sine_road
-from .linear import transmissibility
-from .plotting import _LINESTYLES, _gain_unit, _plot_gains, controller_color, controller_styles
 
-__all__ = ["stepped_sine_transmissibility", "random_road_transmissibility",
-           "plot_loop_transmissibility"]
+__all__ = ["stepped_sine_transmissibility", "random_road_transmissibility"]
 
 #: Integration steps and output samples per period of the highest frequency.
 _STEPS_PER_PERIOD = 50
 _SAMPLES_PER_PERIOD = 40
 #: Largest change of the fitted gain between the last two windows before a warning.
 _SETTLE_TOLERANCE = 0.01
-#: Measured gains with at most this many frequencies are drawn with markers.
-_MARKED_POINTS = 60
-#: Markers of the outputs that share an axes.
-_MARKERS = ("o", "s", "^", "D")
+#: Most periods in the fitting window and in the settling of a stepped sine.
+_MAX_CYCLES = 1_000_000
+#: A road whose mean-free RMS is below this share of its peak excites nothing.
+_NO_EXCITATION = 1e-12
 
 
 def _outputs(system, outputs):
@@ -63,13 +60,48 @@ def _frequencies(frequencies):
     return np.sort(f)
 
 
+def _shared_params(params, caller, per):
+    """``params`` checked to hold one value per key: they apply to every scenario of ``caller``.
+
+    An array of one value counts as that value (as in :func:`mrcontrol.simulate`).
+    """
+    if params is None:
+        return None
+    if not isinstance(params, dict):
+        raise TypeError(f"params must be a dict of python-control parameters, got "
+                        f"{type(params).__name__}")
+    shared = {}
+    for key, value in params.items():
+        if isinstance(value, (list, tuple, np.ndarray)):
+            if np.size(value) > 1:
+                raise ValueError(
+                    f"params[{key!r}] holds {np.size(value)} values, but the params of "
+                    f"{caller} apply to every {per} (one system); call it once per value, "
+                    "or use mrcontrol.simulate_batch for one value per scenario")
+            if np.size(value) == 1:
+                value = np.asarray(value).reshape(-1)[0].item()
+        shared[key] = value
+    return shared
+
+
+def _check_cost(system, duration, step, scenarios, caller, hint):
+    """Refuse a sweep that would cost too much (:func:`mrcontrol.engine.check_work`)."""
+    steps = duration / step
+    if not math.isfinite(steps):
+        raise ValueError(f"{caller} would simulate {duration:.3g} s in steps of {step:.3g} s: "
+                         f"beyond the float range; choose {hint}")
+    inputs = len(getattr(system, "input_labels", ()) or ())
+    check_work(steps, scenarios, getattr(system, "nstates", 1) or 1,
+               step_bytes=8 * (4 + 4 * (1 + inputs)), caller=caller, hint=hint)
+
+
 def _fit(time, values, frequency):
     """Complex amplitude ``a + j b`` of ``a sin + b cos`` (+ a mean), and the residual RMS."""
     w = 2.0 * np.pi * frequency
     basis = np.column_stack([np.sin(w * time), np.cos(w * time), np.ones_like(time)])
     coef, *_ = np.linalg.lstsq(basis, values.T, rcond=None)
     residual = values - (basis @ coef).T
-    return coef[0] + 1j * coef[1], np.sqrt(np.mean(residual**2, axis=-1))
+    return coef[0] + 1j * coef[1], rms_reduction(residual)
 
 
 def _frd(gains, frequencies, outputs, name):
@@ -115,16 +147,18 @@ def stepped_sine_transmissibility(system, frequencies, amplitude, outputs=("x_p"
     outputs : sequence of str, optional
         Outputs of ``system``; ``("x_p",)``, the seat, by default.
     cycles : int, optional
-        Periods of ``f_min`` in the fitting window, >= 1; default 5.
+        Periods of ``f_min`` in the fitting window, in [1, 1e6]; default 5.
     settle_cycles : int, optional
-        Periods of ``f_min`` left to settle first, >= 0; default 10.
+        Periods of ``f_min`` left to settle first, in [0, 1e6]; default 10.
     settle_time : float, optional
         Least settling time (s), >= 0; default 10 s, in which the paper's
         passive car (slowest mode: 0.69 1/s) decays to 1e-3.
     engine : {None, "numpy", "jax"}, optional
         Engine of :func:`mrcontrol.simulate_batch`.
     params : dict, optional
-        python-control parameters (``<block>_<name>``) for every scenario.
+        python-control parameters (``<block>_<name>``), one value each, for
+        every frequency: one car is measured (call once per car to compare
+        cars).
     dt, step : float, optional
         Output period and integration step (s), to override the choice
         above; ``dt`` a multiple of ``step``.
@@ -136,14 +170,19 @@ def stepped_sine_transmissibility(system, frequencies, amplitude, outputs=("x_p"
         attributes ``amplitude`` (m), ``duration`` (s) and ``distortion``
         (shape ``(n_outputs, n_frequencies)``: RMS of what the fit leaves,
         harmonics and transients, over the RMS of the fundamental; zero for
-        a settled linear system) describe the test.
+        a settled linear system or an output that stays zero, ``inf`` for
+        one without a fundamental) describe the test.
 
     Raises
     ------
     ValueError
         If a frequency or the amplitude is not > 0, frequencies repeat, an
-        output is not one of the system's, or ``cycles``, ``settle_cycles``
-        or ``settle_time`` is out of range.
+        output is not one of the system's, ``cycles``, ``settle_cycles``
+        or ``settle_time`` is out of range, a value of ``params`` is an
+        array of several values (they would give each frequency another
+        car), or the simulation would cost more than
+        :func:`mrcontrol.engine.check_work` allows (a very low frequency
+        or a tiny ``step``: the message gives the cost).
     TypeError
         If ``system`` is not a python-control system or a number is not a
         real number.
@@ -167,17 +206,28 @@ def stepped_sine_transmissibility(system, frequencies, amplitude, outputs=("x_p"
     outputs = _outputs(system, outputs)
     f = _frequencies(frequencies)
     amplitude = positive(amplitude, "amplitude")
-    cycles = integer(cycles, "cycles", low=1)
-    settle_cycles = integer(settle_cycles, "settle_cycles", low=0)
+    cycles = integer(cycles, "cycles", low=1, high=_MAX_CYCLES)
+    settle_cycles = integer(settle_cycles, "settle_cycles", low=0, high=_MAX_CYCLES)
     settle_time = real(settle_time, "settle_time", low=0.0)
-    if step is None:
-        step = min(default_step(system), 1.0 / (_STEPS_PER_PERIOD * f[-1]))
-    step = positive(step, "step")
+    params = _shared_params(params, "stepped_sine_transmissibility", "frequency")
+    with np.errstate(over="ignore"):         # inf for f_min ~ 1e-310 Hz: refused below
+        if step is None:
+            step = min(default_step(system), 1.0 / (_STEPS_PER_PERIOD * f[-1]))
+            if not step > 0:
+                raise ValueError(f"frequencies: the highest frequency {f[-1]:.3g} Hz needs an "
+                                 "integration step below the float range")
+        step = positive(step, "step")
+        window = float(cycles / f[0])
+        duration = max(settle_time, float(settle_cycles / f[0])) + window
+    _check_cost(system, duration, step, f.size, "stepped_sine_transmissibility",
+                f"a higher lowest frequency (now {f[0]:.3g} Hz), fewer cycles or "
+                "settle_cycles, a shorter settle_time, a larger step or fewer frequencies")
     if dt is None:
         dt = step * max(1, math.floor(1.0 / (_SAMPLES_PER_PERIOD * f[-1] * step)))
     dt = positive(dt, "dt")
-    window = cycles / f[0]
-    duration = max(settle_time, settle_cycles / f[0]) + window
+    if dt > duration:
+        raise ValueError(f"dt = {dt:.3g} s (step = {step:.3g} s) is longer than the test, "
+                         f"{duration:.4g} s; choose a smaller step and dt")
     duration = math.ceil(duration / dt - 1e-9) * dt
     roads = [sine_road(amplitude, fk) for fk in f]
     response = simulate_batch(system, roads, duration, params=params, engine=engine,
@@ -190,14 +240,19 @@ def stepped_sine_transmissibility(system, frequencies, amplitude, outputs=("x_p"
     for k, fk in enumerate(f):
         span = math.floor(window * fk + 1e-9) / fk
         last = time >= end - span - 1e-9 * dt
-        gains[:, k], residual = _fit(time[last], y[:, k, last], fk)
-        gains[:, k] /= amplitude
-        with np.errstate(divide="ignore", invalid="ignore"):     # an output that stays 0
-            distortion[:, k] = residual / (np.abs(gains[:, k]) * amplitude / np.sqrt(2.0))
+        fundamental, residual = _fit(time[last], y[:, k, last], fk)
+        gains[:, k] = fundamental / amplitude
+        # RMS of the rest over that of the fundamental: 0 for an output that stays 0,
+        # inf for one without a fundamental.
+        level = np.abs(fundamental) / np.sqrt(2.0)
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            distortion[:, k] = np.where(residual > 0, residual / level, 0.0)
         before = (time >= end - 2.0 * span - 1e-9 * dt) & (time <= end - span + 1e-9 * dt)
         if end - 2.0 * span >= -1e-9 * dt:
             previous = _fit(time[before], y[:, k, before], fk)[0] / amplitude
-            change = np.abs(previous - gains[:, k]) / np.maximum(np.abs(gains[:, k]), 1e-300)
+            with np.errstate(over="ignore"):
+                change = np.abs(previous - gains[:, k]) / np.maximum(np.abs(gains[:, k]),
+                                                                     1e-300)
             if np.any(change > _SETTLE_TOLERANCE):
                 unsettled.append(f"{fk:g} Hz ({100 * change.max():.1f} %)")
     if unsettled:
@@ -272,187 +327,75 @@ def random_road_transmissibility(system, roads, duration, outputs=("x_p",), *, n
         raise ValueError("roads must hold at least one road")
     duration = positive(duration, "duration")
     discard = real(discard, "discard", low=0.0, high=duration, high_open=True)
+    dt = positive(dt, "dt")
+    params = _shared_params(params, "random_road_transmissibility", "road")
+    _check_cost(system, duration, default_step(system, dt) if step is None else
+                positive(step, "step"), len(roads), "random_road_transmissibility",
+                "a shorter duration, a larger dt or step, or fewer roads")
+    # Refused before the simulation: a road that is zero or constant once the start-up
+    # is left out has no spectrum to divide by.
+    grid = np.arange(math.floor(duration / dt + 1e-9) + 1) * dt
+    grid = grid[grid >= discard - 1e-9 * dt]
+    if nperseg is None:
+        nperseg = 2 ** max(4, math.floor(math.log2(max(grid.size // 2, 1))))
+    if grid.size < 16:
+        raise ValueError(f"duration - discard = {duration - discard:.4g} s holds {grid.size} "
+                         f"samples of dt = {dt:g} s; the spectra need at least 16")
+    nperseg = integer(nperseg, "nperseg", low=16, high=grid.size)
+    _check_excitation(roads, grid)
     response = simulate_batch(system, roads, duration, params=params, engine=engine,
                               outputs=outputs, dt=dt, step=step)
     keep = response.time >= discard - 1e-9 * dt
     time = response.time[keep]
     y = np.asarray(response.outputs).reshape(len(outputs), len(roads), -1)[..., keep]
-    x = np.stack([road(time) for road in roads])
-    if nperseg is None:
-        nperseg = 2 ** max(4, math.floor(math.log2(max(time.size // 2, 1))))
-    nperseg = integer(nperseg, "nperseg", low=16, high=time.size)
+    x = np.stack([np.broadcast_to(np.asarray(road(time), dtype=float), time.shape)
+                  for road in roads])
+    # H1 and the coherence do not change with the signals' scale: each is divided
+    # by its peak, so that no spectrum overflows (1e160 m) or underflows (1e-160 m).
+    x_scale = np.max(np.abs(x))
+    y_scale = np.max(np.abs(y), axis=(1, 2), keepdims=True)
+    y_scale = np.where(y_scale > 0, y_scale, 1.0)
+    x, y = x / x_scale, y / y_scale
     options = {"fs": 1.0 / dt, "nperseg": nperseg, "axis": -1}
     freq, gxx = scipy.signal.welch(x, **options)
     gxy = scipy.signal.csd(np.broadcast_to(x, y.shape), y, **options)[1]
     gyy = scipy.signal.welch(y, **options)[1]
     sxx, sxy, syy = gxx.sum(axis=0), gxy.sum(axis=1), gyy.sum(axis=1)
     positive_f = freq > 0
+    sxx, sxy, syy, freq = sxx[positive_f], sxy[:, positive_f], syy[:, positive_f], \
+        freq[positive_f]
+    if not np.all(sxx > 0):
+        empty = freq[~(sxx > 0)]
+        raise ValueError(f"roads: the roads do not excite {empty.size} of the {freq.size} "
+                         f"Welch frequencies ({empty[0]:.4g} to {empty[-1]:.4g} Hz); no gain "
+                         "can be estimated there")
+    with np.errstate(over="ignore"):
+        gains = sxy / sxx * (y_scale[:, 0] / x_scale)
+    if not np.all(np.isfinite(gains)):
+        raise ValueError("the gains from the roads to the outputs overflow the float range")
+    # |G_xy|^2 / (G_xx G_yy) as a product of two ratios, which cannot underflow;
+    # 0 where an output has no power at a frequency.
+    magnitude = np.abs(sxy)
     with np.errstate(divide="ignore", invalid="ignore"):
-        gains = sxy / sxx
-        coherence = np.abs(sxy) ** 2 / (sxx * syy)
-    frd = _frd(gains[:, positive_f], freq[positive_f], outputs,
-               f"{system.name}_random_road_H1")
-    frd.coherence = coherence[:, positive_f]
+        coherence = np.where(syy > 0, (magnitude / sxx) * (magnitude / syy), 0.0)
+    frd = _frd(gains, freq, outputs, f"{system.name}_random_road_H1")
+    frd.coherence = np.minimum(coherence, 1.0)
     return frd
 
 
-def _measured_items(systems):
-    """``[(label, value)]`` of :func:`plot_loop_transmissibility`'s ``systems``, checked."""
-    if isinstance(systems, (str, control.FrequencyResponseData)):
-        systems = [systems]
-    if isinstance(systems, dict):
-        items = [(str(k), v) for k, v in systems.items()]
-        for label, value in items:
-            if value is not None and not isinstance(
-                    value, (str, control.InputOutputSystem, control.FrequencyResponseData)):
-                raise TypeError(f"systems[{label!r}] must be a controller name, None, a "
-                                "python-control block or system, or a FrequencyResponseData, "
-                                f"got {type(value).__name__}")
-    else:
-        items = []
-        for value in sequence(systems, "systems"):
-            if isinstance(value, control.FrequencyResponseData):
-                items.append((value.name, value))
-            elif isinstance(value, str):
-                items.append((value, value))
-            else:
-                raise TypeError("systems must be controller names or FrequencyResponseData "
-                                "(a dict {label: value} for blocks and systems), got "
-                                f"{type(value).__name__}")
-    if not items:
-        raise ValueError("systems must hold at least one controller or frequency response")
-    for _, value in items:
-        if isinstance(value, str) and value not in CONTROLLERS:
-            raise ValueError(f"systems: unknown controller {value!r}; available controllers "
-                             f"are {', '.join(CONTROLLERS)}")
-    return items
-
-
-def plot_loop_transmissibility(systems, frequencies=None, amplitude=0.01, output=None, *,
-                               roads=None, duration=20.0, damper=None, car=None, params=None,
-                               engine=None, phase=False, Hz=True, dB=False, ax=None, title=None,
-                               figsize=None):
-    """Measured gains of several loops over the passive car's linear transmissibility.
-
-    As :func:`mrcontrol.plot_transmissibility`, every unit of gain has its
-    own axes: displacement ratios (dimensionless) apart from accelerations
-    per road displacement (1/s^2). Every loop is drawn in the colour of its
-    controller (:func:`mrcontrol.analysis.controller_color`; labels such as
-    ``"fuzzy 5 mm"`` take the colour of ``fuzzy`` and another line style),
-    the linear passive car as a broad pale line of the passive colour.
-
-    A nonlinear loop has no transfer function: a stepped sine gives the
-    gain and phase of the *fundamental harmonic* of its steady response at
-    one amplitude (what it leaves, harmonics and transients, is in
-    ``distortion``), and a random-road H1 estimate the best linear fit at
-    the roads' level. ``phase=True`` draws these phases; they describe the
-    fundamental only, not the whole (distorted) response.
-
-    Parameters
-    ----------
-    systems : sequence of str, or dict
-        Controllers as for :func:`mrcontrol.compare`: names of
-        :data:`mrcontrol.CONTROLLERS` (or already measured
-        :class:`control.FrequencyResponseData`, labelled by their name), or
-        ``{label: value}`` where a value is a controller block, ``None``
-        (the passive car), a name, a wired system with input ``x_r``, or a
-        :class:`control.FrequencyResponseData` already measured (drawn as
-        it is: the outputs of ``output`` it has).
-    frequencies : array_like, optional
-        Stepped-sine frequencies (Hz); 12 from 0.5 to 20 Hz by default.
-    amplitude : float, optional
-        Stepped-sine road amplitude (m); default 0.01.
-    output : str or sequence of str, optional
-        Outputs drawn, plant outputs for the linear curve; by default the
-        seat displacement and acceleration ``("x_p", "a_p")``, those of them
-        the measured responses have if every one was measured already.
-    roads : Road or sequence of Road, optional
-        If given, the gains are random-road H1 estimates over these roads
-        (:func:`random_road_transmissibility`, ``duration`` seconds), not
-        stepped sines.
-    duration : float, optional
-        Simulated time of the random roads (s); default 20.
-    damper, car : optional
-        Damper and plant parameters of the loops built here (see
-        :func:`mrcontrol.closed_loop`); ``car`` also sets the linear curve.
-    params : dict, optional
-        python-control parameters for every simulation.
-    engine : {None, "numpy", "jax"}, optional
-        Simulation engine.
-    phase, Hz, dB : bool, optional
-        Phase axes under the magnitudes (default False), frequency in Hz
-        (default True), magnitudes in dB (default False: log scale).
-    ax : array of matplotlib.axes.Axes, optional
-        Axes to draw in, of the figure's shape ``(1 + phase, n_units)``.
-    title : str, optional
-        Figure title.
-    figsize : (float, float), optional
-        Size of a new figure (inches).
-
-    Returns
-    -------
-    control.ControlPlot
-        As :func:`mrcontrol.plot_transmissibility`: ``axes`` and ``lines``
-        of shape ``(1 + phase, n_units)``; in each axes the linear curve is
-        the first line, the measured gains follow (stepped sines with
-        markers). (Earlier versions drew one output in one axes.)
-
-    Raises
-    ------
-    ValueError
-        If a controller name or an output is unknown, a measured response
-        has none of the outputs, or as the estimators.
-    TypeError
-        If ``systems`` is not a sequence of names or a dict, or as the
-        estimators.
-    """
-    items = _measured_items(systems)
-    outputs = check_signal_names(("x_p", "a_p") if output is None else output,
-                                 list(OUTPUT_NAMES), "output")
-    if output is None and all(isinstance(v, control.FrequencyResponseData) for _, v in items):
-        outputs = [o for o in outputs if any(o in v.output_labels for _, v in items)] or outputs
-    pending = {k: v for k, v in items if not isinstance(v, control.FrequencyResponseData)}
-    built = closed_loops(pending, damper=damper, car=car) if pending else {}
-    f = _frequencies(np.geomspace(0.5, 20.0, 12) if frequencies is None else frequencies)
-    measured = {}
-    for key, value in items:
-        if isinstance(value, control.FrequencyResponseData):
-            if not set(outputs) & set(value.output_labels):
-                raise ValueError(f"systems[{key!r}]: the response has none of the outputs "
-                                 f"{', '.join(outputs)} (it has "
-                                 f"{', '.join(value.output_labels)})")
-            measured[key] = value
-        elif roads is not None:
-            measured[key] = random_road_transmissibility(
-                built[key], roads, duration, outputs, engine=engine, params=params)
-        else:
-            measured[key] = stepped_sine_transmissibility(
-                built[key], f, amplitude, outputs, engine=engine, params=params)
-    low = min([f[0], *(d.omega[0] / (2 * np.pi) for d in measured.values())])
-    high = max([f[-1], *(d.omega[-1] / (2 * np.pi) for d in measured.values())])
-    linear = transmissibility(car, outputs, 2 * np.pi * np.geomspace(low, high, 400))
-    units = [_gain_unit(o)[0] for o in outputs]
-    rank = {o: units[:k].count(u) for k, (o, u) in enumerate(zip(outputs, units))}
-
-    several = len(set(units)) < len(units)     # an axes with several outputs
-
-    def name(label, o):
-        return f"{label}: {o}/x_r" if several else label
-
-    curves = [(name("passive car (linear)", o), linear, o,
-               {"color": controller_color("passive"), "linewidth": 3.0, "alpha": 0.3,
-                "linestyle": _LINESTYLES[rank[o] % len(_LINESTYLES)]}) for o in outputs]
-    styles = controller_styles(list(measured))
-    for key, frd in measured.items():
-        style = styles[key]
-        start = _LINESTYLES.index(style["linestyle"])
-        marked = frd.omega.size <= _MARKED_POINTS           # a stepped sine, not a spectrum
-        for o in outputs:        # outputs in one axes: other markers, or line styles
-            if o in frd.output_labels:
-                props = {"color": style["color"], "linestyle": style["linestyle"],
-                         "marker": _MARKERS[rank[o] % len(_MARKERS)], "markersize": 4} \
-                    if marked else {"color": style["color"], "linestyle": _LINESTYLES[
-                        (start + rank[o]) % len(_LINESTYLES)]}
-                curves.append((name(key, o), frd, o, props))
-    return _plot_gains(curves, phase=phase, Hz=Hz, dB=dB, ax=ax, figsize=figsize,
-                       title=title or "Gains from the road x_r")
+def _check_excitation(roads, time):
+    """Refuse roads that are all zero or constant over ``time``: they excite nothing."""
+    excited = False
+    for road in roads:
+        height = np.asarray(road(time), dtype=float)
+        if not np.all(np.isfinite(height)):
+            raise ValueError("roads: a road gives non-finite heights")
+        peak = np.max(np.abs(height)) if height.size else 0.0
+        if peak > 0:
+            unit = height / peak
+            excited |= bool(rms_reduction(unit - np.mean(unit)) > _NO_EXCITATION)
+    if not excited:
+        raise ValueError("roads: the road has no excitation (zero or constant after the "
+                         "discarded start-up): its spectrum is zero and no gain from it "
+                         "can be estimated; use a random road, e.g. "
+                         "mrcontrol.iso8608_road('C', 20.0, 400.0, seed=0)")

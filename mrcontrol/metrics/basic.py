@@ -187,11 +187,21 @@ def _samples(values, time):
     return xp, values, time
 
 
+def _scaled(values, xp=np):
+    """``(scale, values / scale)``: the peak over the last axis (kept), samples within [-1, 1].
+
+    Powers of the scaled samples neither overflow (samples of 1e160) nor
+    underflow (1e-160); a measure multiplies its result back by ``scale``. A
+    row of zeros keeps the scale 0 and its samples.
+    """
+    scale = xp.max(xp.abs(values), axis=-1, keepdims=True)
+    return scale, values / xp.where(scale > 0, scale, 1.0)
+
+
 def _rms(xp, values, time):
     # Scaled by the peak, so that squares of large samples cannot overflow.
-    scale = xp.max(xp.abs(values), axis=-1, keepdims=True)
-    unit = xp.where(scale > 0, scale, 1.0)
-    return scale[..., 0] * xp.sqrt(_mean(xp, time, (values / unit) ** 2))
+    scale, unit = _scaled(values, xp)
+    return scale[..., 0] * xp.sqrt(_mean(xp, time, unit**2))
 
 
 def _peak(xp, values):

@@ -12,7 +12,10 @@ multi-trace response. The definitions (ISO 2631-1, clauses 6.1 and 6.3)::
     crest factor = max |a_w(t)| / a_w
 
 The RMS is the mean of the samples (uniform sampling), as in
-:func:`mrcontrol.rms`; the VDV integral is the trapezoidal rule.
+:func:`mrcontrol.rms`; the VDV integral is the trapezoidal rule. Every
+measure divides the samples by their peak before it raises them to a power
+and multiplies the result back, so that samples of 1e160 do not overflow
+(nor samples of 1e-160 underflow).
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..blocks.checks import positive, real_array
-from .basic import _per_trace
+from .basic import _per_trace, _rms, _scaled
 from .weighting import apply_weighting
 
 __all__ = ["weighted_rms", "running_rms", "mtvv", "vdv", "crest_factor",
@@ -82,7 +85,7 @@ def weighted_rms(data, name=None, weighting="Wk", *, dt=None, discard=0.0):
     {raises}
     """
     _, values = apply_weighting(data, name, weighting, dt=dt, discard=discard)
-    return _per_trace(np.sqrt(np.mean(values**2, axis=-1)))
+    return _per_trace(_rms(np, values, None))
 
 
 @_doc
@@ -124,10 +127,11 @@ def running_rms(data, name=None, weighting="Wk", *, window=1.0, dt=None, discard
         raise ValueError(
             f"the signal ({time.size} samples, {time.size * step:.4g} s) is shorter than "
             f"the running-RMS window of {window:g} s")
-    squares = np.cumsum(values**2, axis=-1)
+    scale, unit = _scaled(values)
+    squares = np.cumsum(unit**2, axis=-1)
     squares = np.concatenate([np.zeros(squares.shape[:-1] + (1,)), squares], axis=-1)
     mean = (squares[..., count:] - squares[..., :-count]) / count
-    return time[count - 1:], np.sqrt(np.maximum(mean, 0.0))
+    return time[count - 1:], scale * np.sqrt(np.maximum(mean, 0.0))
 
 
 @_doc
@@ -169,6 +173,8 @@ def vdv(data, name=None, weighting="Wk", *, dt=None, discard=0.0):
     Raises
     ------
     {raises}
+        Also if the VDV itself is beyond the float range (a signal near
+        1e308 for seconds).
 
     Examples
     --------
@@ -183,7 +189,12 @@ def vdv(data, name=None, weighting="Wk", *, dt=None, discard=0.0):
     time, values = apply_weighting(data, name, weighting, dt=dt, discard=discard)
     if time.size < 2:
         raise ValueError("the VDV needs at least two samples")
-    return _per_trace(np.trapezoid(values**4, time, axis=-1) ** 0.25)
+    scale, unit = _scaled(values)
+    with np.errstate(over="ignore"):
+        dose = scale[..., 0] * np.trapezoid(unit**4, time, axis=-1) ** 0.25
+    if not np.all(np.isfinite(dose)):
+        raise ValueError(f"data: the VDV of {name or 'the signal'!r} overflows the float range")
+    return _per_trace(dose)
 
 
 @_doc
@@ -200,17 +211,22 @@ def crest_factor(data, name=None, weighting="Wk", *, dt=None, discard=0.0):
     Returns
     -------
     float or numpy.ndarray
-        The crest factor (dimensionless), one value per trace; ``nan`` for
-        an identically zero signal.
+        The crest factor (dimensionless, >= 1), one value per trace.
 
     Raises
     ------
     {raises}
+        Also if the weighted signal (of a trace) is identically zero: it has
+        no crest factor.
     """
     _, values = apply_weighting(data, name, weighting, dt=dt, discard=discard)
-    level = np.sqrt(np.mean(values**2, axis=-1))
-    peak = np.max(np.abs(values), axis=-1)
-    return _per_trace(np.divide(peak, level, out=np.full_like(peak, np.nan), where=level > 0))
+    scale, unit = _scaled(values)       # peak over RMS = 1 / RMS of the scaled samples
+    zero = np.flatnonzero(scale[..., 0] == 0)
+    if zero.size:
+        where = f" (trace {zero[0]})" if values.ndim > 1 else ""
+        raise ValueError(f"data: the weighted signal{where} is identically zero; it has no "
+                         "crest factor (peak / RMS)")
+    return _per_trace(np.maximum(1.0 / np.sqrt(np.mean(unit**2, axis=-1)), 1.0))
 
 
 def comfort_reaction(a_w):

@@ -23,7 +23,7 @@ import numpy as np
 
 from ..blocks.checks import positive, real_array
 from ..model.params import GRAVITY, QuarterCarParams
-from .basic import _per_trace, _time_mean, _window, rms, signal
+from .basic import _per_trace, _scaled, _time_mean, _window, rms, signal
 
 __all__ = ["static_tyre_load", "tyre_load_ratio", "tyre_off_ground_time", "damper_power"]
 
@@ -74,10 +74,13 @@ def static_tyre_load(car=None, static_load=None, *, params=None):
                         f"{type(params).__name__}")
     masses = {k: real_array(params[k], f"params[{k!r}]", low=0.0, low_open=True)
               for k in _MASSES if params and k in params}
-    if not masses:
-        return float(car.static_load)
     total = sum(masses.get(k, getattr(car, k[len("plant_"):])) for k in _MASSES)
-    load = np.round(np.asarray(total, dtype=float) * GRAVITY, 9)
+    exact = np.asarray(total, dtype=float) * GRAVITY
+    # Rounded to 1e-9 N as QuarterCarParams.static_load, unless that leaves nothing.
+    load = np.where(np.round(exact, 9) > 0, np.round(exact, 9), exact)
+    if np.any(load <= 0):
+        raise ValueError(f"the masses (total {np.min(total):.3g} kg) give a static load that "
+                         "underflows the float range; the masses must be larger")
     return float(load) if load.ndim == 0 else load
 
 
@@ -118,10 +121,17 @@ def tyre_load_ratio(data, *, car=None, params=None, static_load=None, name="tyre
     Raises
     ------
     ValueError
-        If the signal is missing, or as :func:`static_tyre_load`.
+        If the signal is missing, the static load is so small that the
+        ratio leaves the float range, or as :func:`static_tyre_load`.
     """
     load = _load(data, car, params, static_load)
-    return _per_trace(np.asarray(rms(data, name, t_range=t_range)) / load)
+    with np.errstate(over="ignore", divide="ignore"):
+        ratio = np.asarray(rms(data, name, t_range=t_range)) / load
+    if not np.all(np.isfinite(ratio)):
+        raise ValueError(f"static_load: the static load ({np.min(load):.3g} N) is too small "
+                         f"for the RMS tyre force of {name!r}: their ratio overflows the "
+                         "float range")
+    return _per_trace(ratio)
 
 
 def tyre_off_ground_time(data, *, car=None, params=None, static_load=None, name="tyre_force"):
@@ -174,13 +184,17 @@ def tyre_off_ground_time(data, *, car=None, params=None, static_load=None, name=
         raise ValueError("data must be a time response for tyre_off_ground_time, not plain "
                          "samples")
     load = np.asarray(load)[..., np.newaxis] if np.ndim(load) else load    # per trace
-    lift = -(values + load)             # >= 0 where the tyre is off the ground
+    lift = -(0.5 * values + 0.5 * load)     # >= 0 off the ground; halves cannot overflow
     start, end = lift[..., :-1], lift[..., 1:]
     steps = np.diff(time)
     both = (start >= 0) & (end >= 0)
     cross = (start >= 0) != (end >= 0)
+    # Where the sign changes, the share of the step above zero is a / (a + |b|),
+    # both scaled by the larger, so that the sum cannot overflow.
+    top = np.maximum(np.abs(start), np.abs(end))
     with np.errstate(invalid="ignore", divide="ignore"):
-        part = np.where(cross, np.maximum(start, end) / np.abs(end - start), 0.0)
+        a, b = np.maximum(start, end) / top, -np.minimum(start, end) / top
+        part = np.where(cross, a / (a + b), 0.0)
     return _per_trace(np.sum(steps * np.where(both, 1.0, part), axis=-1))
 
 
@@ -214,8 +228,9 @@ def damper_power(data, *, force="F_MR", velocity="v_rel", t_range=None):
     """
     time, f = _window(*signal(data, force), t_range)
     _, v = _window(*signal(data, velocity), t_range)
+    (f_scale, f), (v_scale, v) = _scaled(f), _scaled(v)      # no product under- or overflows
     with np.errstate(over="ignore", invalid="ignore"):
-        power = _per_trace(_time_mean(time, f * v))
+        power = _per_trace(f_scale[..., 0] * (v_scale[..., 0] * _time_mean(time, f * v)))
     if not np.all(np.isfinite(power)):
         raise ValueError(f"data: the power {force!r} x {velocity!r} overflows the float range")
     return power

@@ -28,9 +28,9 @@ import numpy as np
 import scipy.signal
 
 from ..blocks.checks import choice, positive, real
-from .basic import signal
+from .basic import _scaled, signal
 
-__all__ = ["ISO2631_PARAMETERS", "iso2631_weighting", "apply_weighting"]
+__all__ = ["ISO2631_PARAMETERS", "iso2631_weighting", "apply_weighting", "weighting_sos"]
 
 _Q = 1.0 / math.sqrt(2.0)
 
@@ -144,6 +144,26 @@ def _weighting_sos(kind, fs):
     return sos
 
 
+def weighting_sos(kind="Wk", fs=1000.0):
+    """The discrete weighting :func:`apply_weighting` runs, as second-order sections.
+
+    Parameters
+    ----------
+    kind : {"Wk", "Wd", "Wf"}, optional
+        The weighting (default ``"Wk"``).
+    fs : float, optional
+        Sample rate (Hz), above ``2 f2`` (200 Hz for Wk and Wd); default 1 kHz.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n_sections, 6)
+        :func:`scipy.signal.sosfilt` sections (e.g. for a state-space form
+        with :func:`scipy.signal.sos2zpk` or a JAX filter).
+    """
+    return _weighting_sos(choice(kind, "kind: weighting", tuple(ISO2631_PARAMETERS)),
+                          positive(fs, "fs"))
+
+
 def apply_weighting(data, name=None, weighting="Wk", *, dt=None, discard=0.0):
     """Frequency-weight a time history with an ISO 2631-1 weighting.
 
@@ -204,7 +224,12 @@ def apply_weighting(data, name=None, weighting="Wk", *, dt=None, discard=0.0):
         if dt is None:
             raise ValueError("dt (the sample period, s) is required when data are plain "
                              "samples")
-        time = np.arange(values.shape[-1]) * positive(dt, "dt")
+        dt = positive(dt, "dt")
+        with np.errstate(over="ignore"):
+            time = np.arange(values.shape[-1]) * dt
+        if not np.isfinite(time[-1]):
+            raise ValueError(f"dt = {dt!r} s: the {time.size} samples last longer than the "
+                             "float range")
     elif dt is not None:
         raise ValueError("dt is taken from the response; pass it only when data are plain "
                          "samples")
@@ -224,7 +249,13 @@ def apply_weighting(data, name=None, weighting="Wk", *, dt=None, discard=0.0):
                 f"at least {needed:g} s, one period of its lower band limit "
                 f"f1 = {ISO2631_PARAMETERS[weighting]['f1']:g} Hz")
         sos = _weighting_sos(weighting, 1.0 / steps[0])
-        values = scipy.signal.sosfilt(sos, values, axis=-1)
+        # The filter is linear: run it on samples scaled by their peak, so that
+        # its states neither overflow nor underflow, and scale back.
+        scale, unit = _scaled(values)
+        with np.errstate(over="ignore"):
+            values = scipy.signal.sosfilt(sos, unit, axis=-1) * scale
+        if not np.all(np.isfinite(values)):
+            raise ValueError(f"data: the {weighting}-weighted signal overflows the float range")
     keep = time >= time[0] + discard - 1e-9 * max(discard, 1.0)
     if not keep.any():
         raise ValueError(f"discard = {discard:g} s leaves no sample of the signal")

@@ -35,6 +35,9 @@ ISO8608_N0 = 0.1
 #: interpolation between them attenuates the PSD at ``n_max`` by < 1.3 %).
 _POINTS_PER_WAVELENGTH = 16
 
+#: A distance (m) far beyond any road, yet far within the float range.
+_FAR = 1e300
+
 
 class _Profile(Road):
     """Heights on a distance grid driven at ``speed``, linearly interpolated.
@@ -50,6 +53,13 @@ class _Profile(Road):
 
     def height(self, t):
         distance, heights = self._grid()
+        # Beyond |t| = limit, speed * t could leave the float range: a held end
+        # height is the same anywhere out there, and a period reduces the time first.
+        limit = _FAR / self.speed
+        if self.period is None:
+            t = np.clip(t, -limit, limit)
+        elif np.any(np.abs(t) > limit):
+            t = np.mod(t, self.period / self.speed)
         x = self.speed * t
         if self.period is not None:
             x = np.mod(x, self.period)
@@ -95,15 +105,19 @@ def _band_integral(low, high, road_class, waviness):
     return scale * (high ** (1.0 - waviness) - low ** (1.0 - waviness)) / (1.0 - waviness)
 
 
-def iso8608_psd(n, road_class="C", *, waviness=2.0):
+def iso8608_psd(road_class, n=None, *, waviness=2.0):
     """ISO 8608 displacement PSD ``G_d(n) = G_d(n0) (n/n0)^-w`` (one-sided, m^3).
+
+    The class comes first, as in :func:`iso8608_road`. A call in the
+    former order ``iso8608_psd(n, road_class)`` is a ``TypeError`` that
+    says so, never a silently wrong value.
 
     Parameters
     ----------
+    road_class : {"A", "B", "C", "D", "E", "F", "G", "H"}
+        Road class (geometric mean of the class, :data:`ISO8608_CLASSES`).
     n : float or array_like
         Spatial frequency (cycles/m), > 0.
-    road_class : {"A", "B", "C", "D", "E", "F", "G", "H"}, optional
-        Road class (geometric mean of the class), default ``"C"``.
     waviness : float, optional
         Exponent ``w``, default 2 (the standard's).
 
@@ -115,18 +129,42 @@ def iso8608_psd(n, road_class="C", *, waviness=2.0):
     Raises
     ------
     ValueError
-        If the class is unknown or a frequency is not > 0.
+        If the class is unknown, a frequency is not > 0, or one is so low
+        that ``G_d(n)`` is beyond the float range (the message gives the
+        lowest frequency that is not).
+    TypeError
+        If the arguments come in the old order (a frequency first or a
+        class second), or ``n`` is missing.
 
     Examples
     --------
     >>> from mrcontrol.roads import iso8608_psd
-    >>> iso8608_psd(0.1, "C")
+    >>> iso8608_psd("C", 0.1)
     0.000256
     """
+    if not isinstance(road_class, str) or isinstance(n, str):
+        raise TypeError(
+            "iso8608_psd takes the road class first, as iso8608_road does: "
+            "iso8608_psd(road_class, n), e.g. iso8608_psd('C', 0.1), not the former order "
+            f"iso8608_psd(n, road_class); got a {type(road_class).__name__} first and a "
+            f"{type(n).__name__} second")
+    if n is None:
+        raise TypeError("n (the spatial frequency, cycles/m) is required: "
+                        "iso8608_psd(road_class, n)")
     road_class = _road_class(road_class)
     waviness = positive(waviness, "waviness")
     n_arr = real_array(n, "n", low=0.0, low_open=True)
-    out = ISO8608_CLASSES[road_class] * (n_arr / ISO8608_N0) ** -waviness
+    level = ISO8608_CLASSES[road_class]
+    with np.errstate(over="ignore"):
+        out = level * (n_arr / ISO8608_N0) ** -waviness
+        if not np.all(np.isfinite(out)):     # one power: inf only where G_d itself is
+            out = (n_arr / ISO8608_N0 * level ** (-1.0 / waviness)) ** -waviness
+    if not np.all(np.isfinite(out)):
+        lowest = ISO8608_N0 * math.exp(
+            (math.log(level) - math.log(np.finfo(float).max)) / waviness)
+        raise ValueError(f"n: G_d(n) of class {road_class} with waviness {waviness:g} is beyond "
+                         f"the float range below n = {lowest:.3g} cycles/m, got "
+                         f"{float(np.min(n_arr)):.3g}")
     return float(out) if out.ndim == 0 else out
 
 
@@ -181,8 +219,14 @@ class _ISO8608(_Profile):
                 f"length = {self.length:g} m holds no harmonic in [{self.n_min:g}, "
                 f"{self.n_max:g}] cycles/m; make the road longer than 1/n_max")
         self.harmonics = k[keep]
-        self.amplitudes = np.sqrt(2.0 * _band_integral(
-            low[keep], high[keep], self.road_class, self.waviness))
+        with np.errstate(over="ignore", invalid="ignore"):
+            self.amplitudes = np.sqrt(2.0 * _band_integral(
+                low[keep], high[keep], self.road_class, self.waviness))
+        if not np.all(np.isfinite(self.amplitudes)):
+            raise ValueError(
+                f"the PSD of class {self.road_class} with waviness {self.waviness:g} is beyond "
+                f"the float range at the road's lowest frequencies (down to {low[keep][0]:.3g} "
+                "cycles/m); raise n_min, shorten the road or lower the waviness")
         self.points = scipy.fft.next_fast_len(
             int(_POINTS_PER_WAVELENGTH * self.harmonics[-1]), real=True)
         self._cache = None
