@@ -2,14 +2,16 @@
 
 :mod:`.linear` (modes and transmissibility of the passive car),
 :mod:`.frequency` (the amplitude-dependent frequency response of the
-semi-active loop), :mod:`.gradient` (derivatives of a metric through the
+semi-active loop), :mod:`.loop_plot` (its gains drawn over the linear
+car's), :mod:`.gradient` (derivatives of a metric through the
 JAX engine) and :mod:`.plotting` (time responses, controller colours).
 """
 
-from . import frequency, gradient, linear, plotting
+from . import frequency, gradient, linear, loop_plot, plotting
 from .frequency import *  # noqa: F403
 from .gradient import *  # noqa: F403
 from .linear import *  # noqa: F403
+from .loop_plot import *  # noqa: F403
 from .plotting import *  # noqa: F403
 
-__all__ = [*linear.__all__, *frequency.__all__, *gradient.__all__, *plotting.__all__]
+__all__ = [*linear.__all__, *frequency.__all__, *loop_plot.__all__, *gradient.__all__, *plotting.__all__]
