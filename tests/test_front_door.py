@@ -171,21 +171,30 @@ def test_the_python_control_engine_cuts_its_integration_at_a_fault_start(monkeyp
 
 
 # The python-control engine's Table-3 signals on the paper's loop, by the
-# implementation before it ran from the prepared problem: the same solver
-# calls on the same pieces give the same values to rounding (rtol 1e-10 is
-# far below the 1e-6 solver tolerance a changed call would show).
+# implementation before it ran from the prepared problem. Rounding differs from
+# one machine (and BLAS/SIMD path) to another and moves RK45's adaptive steps:
+# the spread seen between machines is 4e-7 relative, within the solver's rtol
+# of 1e-6, so the check is at 1e-5 (a missed breakpoint or another solver
+# setting moves these values by far more).
 PAPER_RMS = {"a_p": 2.785420714021533, "a_s": 2.616287196425267, "x_p": 0.09579130158953204}
-# The same, on the car alone with a bump, a second input, x0 and a parameter.
-CAR_RMS = {"a_p": 1.303513357245542, "a_s": 1.9976072111454155, "x_p": 0.0064092798151102965}
+# The car alone with a bump, a second input, x0 and a parameter, solved tightly
+# (rtol 1e-11, atol 1e-14): machine rounding moves these by about 1e-9.
+CAR_KWARGS = {"engine": "python-control", "params": {"plant_m_s": 320},
+              "inputs": {"F_MR": mrcontrol.step(50.0, 0.2)},
+              "x0": [0.0, 0.0, 0.0, 0.01, 0.0, 0.0]}
+CAR_RMS = {"a_p": 1.3035269886258753, "a_s": 1.997624028888613, "x_p": 0.006409354865578841}
 
 
 def test_the_python_control_engine_is_unchanged_on_the_car():
-    resp = mrcontrol.simulate(mrcontrol.quarter_car(), mrcontrol.bump(0.05, 0.5, 10.0, 0.3),
-                              1.5, engine="python-control", params={"plant_m_s": 320},
-                              inputs={"F_MR": mrcontrol.step(50.0, 0.2)},
-                              x0=[0.0, 0.0, 0.0, 0.01, 0.0, 0.0])
+    road = mrcontrol.bump(0.05, 0.5, 10.0, 0.3)
+    tight = mrcontrol.simulate(mrcontrol.quarter_car(), road, 1.5, **CAR_KWARGS,
+                               solve_ivp_kwargs={"rtol": 1e-11, "atol": 1e-14})
+    default = mrcontrol.simulate(mrcontrol.quarter_car(), road, 1.5, **CAR_KWARGS)
     for signal, value in CAR_RMS.items():
-        assert mrcontrol.rms(resp, signal) == pytest.approx(value, rel=1e-10), signal
+        # the problem itself (pieces, inputs, x0, parameters) is unchanged ...
+        assert mrcontrol.rms(tight, signal) == pytest.approx(value, rel=1e-7), signal
+        # ... and the default solver settings solve it to their tolerance (1e-5 seen)
+        assert mrcontrol.rms(default, signal) == pytest.approx(value, rel=1e-4), signal
 
 
 @pytest.mark.slow
@@ -193,4 +202,4 @@ def test_the_python_control_engine_is_unchanged_on_the_paper_loop():
     resp = mrcontrol.simulate(mrcontrol.paper_closed_loop(), mrcontrol.paper_step(), 4.0,
                               engine="python-control")
     for signal, value in PAPER_RMS.items():
-        assert mrcontrol.rms(resp, signal) == pytest.approx(value, rel=1e-10), signal
+        assert mrcontrol.rms(resp, signal) == pytest.approx(value, rel=1e-5), signal
