@@ -199,8 +199,10 @@ ALIASES = {("check_signal_names", "names"): ("outputs",), ("parse_fis", "text"):
                             "limit")}}
 PATHS = {("read_fis", "path"), ("read_study", "output")}
 
-#: Checks of a container only, and the type of their result (items pass through unchanged).
-PASS_THROUGH = {"sequence": list, "mapping": dict, "stack_rows": np.ndarray}
+#: Checks of a container only and result records, and the type of their result (items
+#: pass through unchanged).
+PASS_THROUGH = {"sequence": list, "mapping": dict, "stack_rows": np.ndarray,
+                "StepConvergence": tuple}
 
 #: Gaps in modules owned elsewhere (see docs/reliability.rst): strict xfail,
 #: so the test fails as soon as the fix lands and the entry must go.
