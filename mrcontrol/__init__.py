@@ -32,6 +32,7 @@ from . import (  # noqa: F401  (the subpackages, as namespaces)
 )
 from .analysis import (
     metric_gradient,
+    optimal_current,
     passive_modes,
     plot_responses,
     plot_transmissibility,
@@ -85,6 +86,7 @@ from .studies import (
     StudySpec,
     compare,
     compare_on_roads,
+    controller_gap,
     read_study,
     study,
     study_summary,
@@ -114,9 +116,9 @@ __all__ = [
     # analysis
     "passive_modes", "transmissibility", "plot_transmissibility",
     "stepped_sine_transmissibility", "random_road_transmissibility", "metric_gradient",
-    "plot_responses",
+    "optimal_current", "plot_responses",
     # comparison, tuning and studies
-    "compare", "compare_on_roads", "tune", "study", "read_study", "StudySpec",
+    "compare", "compare_on_roads", "controller_gap", "tune", "study", "read_study", "StudySpec",
     "study_summary",
     # the source paper's scenario
     "paper_step", "paper_bump", "paper_closed_loop",
