@@ -49,7 +49,7 @@ _INITIAL = {
 
 #: Names of the schemes in :data:`mrcontrol.engine.solvers.SOLVERS` (this layer
 #: sits below the engine, so it keeps their names to check a default).
-SOLVER_NAMES = ("rk4", "bosh3", "heun")
+SOLVER_NAMES = ("rk4", "bosh3", "heun", "ros3")
 
 #: The current defaults, ``{"<module>.<name>": value}``; change them with :func:`set_defaults`.
 defaults = dict(_INITIAL)

@@ -140,6 +140,8 @@ def test_schemes_differ_and_batch_takes_a_solver():
 def test_tableaux():
     for tableau in solvers.SOLVERS.values():
         assert solvers.get_solver(tableau.name) is tableau
+        if tableau.implicit:
+            continue
         assert sum(tableau.b) == 1
         assert all(sum(row) == c for row, c in zip(tableau.a, tableau.c))
         assert tableau.nodes[0] == 0.0 and tableau.nodes[-1] == 1.0
@@ -213,3 +215,111 @@ def test_bad_tableau(kwargs, match):
         solvers.ButcherTableau("bad", 0, ((),), (1,), (0,))
     with pytest.raises(TypeError, match="b must hold real"):
         solvers.ButcherTableau("bad", 1, ((),), ("1",), (0,))
+
+
+# -- the linearly implicit (Rosenbrock) scheme for stiff blocks -------------------------
+
+RATE = 1e5          # 1/s: a lag 100 times faster than RK4 at 1 ms can follow (2.8e3 1/s)
+
+
+def _stiff_lag(declare=True):
+    """``x' = -RATE (x - x_r)``, output ``x``; the state declared stiff."""
+    def update(t, x, u, params):
+        return -RATE * (x - u)
+
+    def output(t, x, u, params):
+        return 1.0 * x
+
+    block = make_block(update, output, inputs=["x_r"], outputs=["x"], states=["x"],
+                       name="lag", feedthrough={"x": []})
+    if declare:
+        block.mrcontrol_stiff_states = ("x",)
+    return block
+
+
+def test_rosenbrock_tableau():
+    ros3 = solvers.ROS3
+    assert ros3.implicit and not solvers.RK4.implicit
+    assert ros3.nodes == (0.0, ros3.gamma, 1.0) and ros3.node_index == (0, 1, 1)
+    assert ros3.gammas[0] == ros3.gamma and ros3.stages == 3
+    # the inputs' rate from their samples: exact for a quadratic in time
+    w = np.array(ros3.rate_weights)
+    nodes = np.array(ros3.nodes)
+    assert w @ (2.0 + 3.0 * nodes - 5.0 * nodes ** 2) == pytest.approx(3.0, rel=1e-12)
+    assert solvers.get_solver(None, stiff=True) is ros3
+    assert solvers.get_solver(None) is solvers.RK4
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"gamma": 0.0}, "gamma must be > 0"),
+    ({"m": (1.0,), "gammas": (0.5,)}, "a must hold 1 rows"),
+    ({"a": ((), (1.0, 2.0))}, r"a\[1\] must hold 1"),
+    ({"gammas": (0.3, 0.1)}, "gammas must hold 2"),
+    ({"alpha": (0.5, 1.0)}, "alpha must hold 2"),
+])
+def test_bad_rosenbrock_tableau(kwargs, match):
+    good = {"gamma": 0.5, "a": ((), (1.0,)), "c": ((), (-2.0,)), "m": (1.5, 0.5),
+            "gammas": (0.5, -0.5), "alpha": (0.0, 1.0)}
+    solvers.RosenbrockTableau("ok", 2, **good)
+    with pytest.raises(ValueError, match=match):
+        solvers.RosenbrockTableau("bad", 2, **{**good, **kwargs})
+    with pytest.raises(TypeError, match="m must hold real"):
+        solvers.RosenbrockTableau("bad", 2, **{**good, "m": ("1", 0.5)})
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_stiff_block_picks_rosenbrock(engine):
+    # declared stiff: ROS3 at 1 ms follows the lag (it settles within a step, to the
+    # road to the scheme's error, measured 3e-6 of the amplitude);
+    # RK4 at the same step diverges (RATE h = 100, beyond its stability limit 2.8)
+    road = mrcontrol.sine_road(AMPLITUDE, FREQUENCY)
+    response = mrcontrol.simulate(_stiff_lag(), road, 0.5, engine=engine)
+    lag = 1.0 / RATE                    # the lag's delay, s
+    expected = AMPLITUDE * np.sin(2 * np.pi * FREQUENCY * (response.time - lag))
+    assert np.max(np.abs(response.outputs["x"][20:] - expected[20:])) < 1e-5 * AMPLITUDE
+    with pytest.raises(ValueError, match="diverged|not finite"):
+        mrcontrol.simulate(_stiff_lag(), road, 0.5, engine=engine, solver="rk4")
+    with pytest.raises(ValueError, match="diverged|not finite"):
+        mrcontrol.simulate(_stiff_lag(declare=False), road, 0.5, engine=engine)
+
+
+def test_bad_stiff_declaration():
+    block = _stiff_lag()
+    block.mrcontrol_stiff_states = ("q",)
+    with pytest.raises(ValueError, match="stiff states \\['q'\\].*states are \\['x'\\]"):
+        mrcontrol.simulate(block, mrcontrol.paper_step(), 0.1, engine="numpy")
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not HAS_JAX, reason="JAX not installed")
+def test_difference_jacobian_matches_jax():
+    # the numpy engine's two-sided differences against JAX's forward mode, on the
+    # Bouc-Wen loop away from its switches (the differences: 1e-6 relative)
+    import jax
+    import jax.numpy as jnp
+
+    from mrcontrol.damper import SpencerBoucWen
+    from mrcontrol.engine.core import jacobian, make_functions
+    from mrcontrol.engine.graph import system_graph
+
+    graph = system_graph(mrcontrol.closed_loop("skyhook", damper=SpencerBoucWen()))
+    params = graph.params()
+    rng = np.random.default_rng(0)
+    x = np.zeros((graph.nstates, 2))
+    x[:6] = rng.normal(0.0, [[0.01], [0.01], [0.01], [0.3], [0.3], [0.3]], (6, 2))
+    for leaf in graph.leaves:          # the Bouc-Wen states x, y, z, u
+        if leaf.block.nstates == 4:
+            x[leaf.states] = [[0.002, -0.001], [0.001, 0.0], [0.004, -0.003], [1.0, 0.5]]
+    u, rate = [np.array([0.01])], [np.array([0.2])]
+    derivative = make_functions(graph, np)[0]
+    f_np, _, j_np, t_np = jacobian(derivative, 0.1, x, u, params, rate=rate)
+    jderivative = make_functions(graph, jnp)[0]
+    with jax.enable_x64(True):
+        f_jx, _, j_jx, t_jx = jax.jit(lambda x, u, p, r: jacobian(jderivative, 0.1, x, [u], p,
+                                                                  rate=[r]))(
+            jnp.asarray(x), jnp.asarray(u[0]), {k: jnp.asarray(v) for k, v in params.items()},
+            jnp.asarray(rate[0]))
+    np.testing.assert_allclose(f_np, np.asarray(f_jx), rtol=1e-12, atol=1e-9)
+    scale = np.max(np.abs(np.asarray(j_jx)), axis=2, keepdims=True) + 1.0
+    assert np.max(np.abs(j_np - np.asarray(j_jx)) / scale) < 1e-5
+    np.testing.assert_allclose(t_np, np.asarray(t_jx), rtol=1e-5, atol=1e-3)

@@ -73,6 +73,8 @@ def _attach(block, model):
     # The model travels with its block: closed_loop pairs the block with
     # the inverse of that model.
     block.damper_model = model
+    # its stiff states, for the engines' linearly implicit scheme (engine.graph.stiff_states)
+    block.mrcontrol_stiff_states = tuple(getattr(model, "stiff_states", ()))
     return block
 
 
@@ -164,8 +166,9 @@ def bouc_wen_damper(model=None, name="damper"):
     -------
     control.NonlinearIOSystem
         :func:`mr_damper` of the model: inputs ``v_rel`` (m/s), ``i`` (A);
-        output ``F_MR`` (N); states ``x, y, z, u`` (all 0 at rest).
-        Simulate with :data:`BOUC_WEN_SOLVER_SETTINGS`.
+        output ``F_MR`` (N); states ``x, y, z, u`` (all 0 at rest), ``z``
+        declared stiff (the engines' ROS3 scheme; :data:`BOUC_WEN_SOLVER_SETTINGS`
+        for the adaptive python-control reference).
 
     Raises
     ------

@@ -108,8 +108,10 @@ SPENCER_1997 = SpencerParameters(
     alpha_a=140e2, alpha_b=695e2, gamma=363e4, beta=363e4, A=301.0, n=2.0, eta=190.0,
     u_max=2.25)
 
-#: Solver settings for closed loops containing the Bouc-Wen block, to pass as
-#: ``**BOUC_WEN_SOLVER_SETTINGS`` to :func:`mrcontrol.simulate`.
+#: Solver settings of the python-control engine for closed loops containing the
+#: Bouc-Wen block, to pass as ``**BOUC_WEN_SOLVER_SETTINGS`` to
+#: :func:`mrcontrol.simulate` (the adaptive reference; the default engines need
+#: none, see :class:`SpencerBoucWen`).
 #: The ``z`` equation has a local rate of about :math:`2 \gamma |\dot x| |z|`
 #: (7e3 1/s at 0.16 m/s, 5e4 1/s at 1 m/s): stiff at the piston speeds of a step, so an
 #: implicit-switching solver (LSODA) is used. atol 1e-9 is far below the
@@ -145,6 +147,17 @@ class SpencerBoucWen(DamperModel):
     variable (m), ``u`` filtered command voltage (V). At rest the force is
     the accumulator preload ``-k1 x0`` (-71.5 N for :data:`SPENCER_1997`).
 
+    Stiffness: the Jacobian of the state derivative has one fast eigenvalue,
+    carried by ``z``, about ``-(gamma + beta) |x' - y'| |z|`` near saturation
+    (-8e3 1/s at 0.1 m/s, -9e4 1/s at 1 m/s for :data:`SPENCER_1997`), and
+    ``-A alpha / (c0 + c1)`` near ``z = 0`` (-140 to -1600 1/s); ``y`` is slow
+    (its own rate ``k0 / (c0 + c1)`` is 0.15 1/s: a large ``c1`` slows it),
+    and ``u`` has the coil filter's 190 1/s. An explicit RK4 step must stay
+    below about 3e-5 s; the model declares ``z`` stiff (``stiff_states``), so
+    the fixed-step engines integrate a loop with it by the linearly implicit
+    ROS3 scheme at ``max_step`` (:mod:`mrcontrol.engine.solvers`), without a
+    step to choose.
+
     As a :class:`~mrcontrol.damper.DamperModel`: the force reads the current
     only through the filtered voltage ``u`` (``force_reads_current`` is
     False); :meth:`current_xp` is the inverse (see the module notes), and
@@ -165,6 +178,11 @@ class SpencerBoucWen(DamperModel):
     state_names = ("x", "y", "z", "u")
     force_reads_current = False
     state_reads_current = True
+    #: The stiff state: the evolutionary variable ``z`` (see the class notes).
+    stiff_states = ("z",)
+    #: Step (s) of the engines' linearly implicit scheme that resolves ``z``'s
+    #: switching at a velocity reversal (0.1 % on the paper's metrics).
+    max_step = 5e-4
 
     def __init__(self, parameters=SPENCER_1997, i_max=2.0):
         if not isinstance(parameters, SpencerParameters):
@@ -222,7 +240,7 @@ class SpencerBoucWen(DamperModel):
         ydot, _ = self._internal_velocity(state, velocity)
         z, u = state[2], state[3]
         slip = velocity - ydot
-        abs_z_n1 = xp.abs(z) ** (p.n - 1.0)
+        abs_z_n1 = _power(xp, xp.abs(z), p.n - 1.0)
         zdot = (-p.gamma * xp.abs(slip) * z * abs_z_n1
                 - p.beta * slip * abs_z_n1 * xp.abs(z) + p.A * slip)
         voltage = xp.clip(current, 0.0, self.i_max) * (p.u_max / self.i_max)
@@ -291,6 +309,25 @@ class SpencerBoucWen(DamperModel):
         return best * (self.i_max / p.u_max) + 0.0      # + 0.0: no -0.0
 
 
+def _power(xp, a, exponent):
+    """``a ** exponent`` for ``a >= 0``, with finite derivatives of every order at 0.
+
+    Integer exponents are products (``|z|`` for the published ``n = 2``);
+    others are 0 at ``a = 0`` with zero derivatives there, not ``0 * inf``:
+    the engines' stiff scheme differentiates the state derivative, and a
+    gradient through it differentiates it again.
+    """
+    if exponent == 0:
+        return 1.0 + 0.0 * a
+    if float(exponent).is_integer() and 0 < exponent <= 4:
+        out = a
+        for _ in range(int(exponent) - 1):
+            out = out * a
+        return out
+    positive = a > 0
+    return xp.where(positive, xp.where(positive, a, 1.0) ** exponent, 0.0)
+
+
 def _force_polynomial(p, x, y, z, velocity):
     """``F - k1 (x - x0) = (n0 + n1 u + n2 u^2) / (s + t u)`` at a state and velocity."""
     big_p = p.alpha_a * z + p.c0a * velocity + p.k0 * (x - y)
@@ -310,7 +347,9 @@ def _quadratic_roots(xp, a, b, c):
     """
     disc = b * b - 4.0 * a * c
     real_roots = disc >= 0
-    root = xp.sqrt(xp.where(real_roots, disc, 0.0))
+    # (a square root of 0 has an infinite derivative: take it of 1 there, a NaN-free gradient)
+    positive = disc > 0
+    root = xp.where(positive, xp.sqrt(xp.where(positive, disc, 1.0)), 0.0)
     q = -0.5 * (b + xp.where(b >= 0, root, -root))
     q_ok = real_roots & (q != 0)
     a_ok = q_ok & (a != 0)

@@ -3,7 +3,8 @@
 :mod:`.graph` reads the evaluation order from an interconnect's own
 connection maps and its blocks' direct feedthrough; :mod:`.core` holds the
 one right-hand side and the Runge-Kutta step on a breakpoint-aligned grid,
-:mod:`.solvers` the fixed-step schemes (Butcher tableaux: RK4 and others);
+:mod:`.solvers` the fixed-step schemes (Butcher tableaux: RK4 and others; a
+Rosenbrock tableau, ROS3, for systems with stiff blocks);
 :mod:`.prepare` checks the public arguments before anything runs and builds
 the one problem every engine runs: :mod:`.backends` with numpy or compiled
 with JAX, :mod:`.reference` with python-control's adaptive solver between
@@ -19,12 +20,12 @@ anything runs; :mod:`.convergence` checks a fixed step by halving it
 from .backends import ENGINES, available_engines
 from .batch import simulate_batch
 from .convergence import StepConvergence, step_convergence
-from .graph import AlgebraicLoopError, sampled_blocks, system_graph
+from .graph import AlgebraicLoopError, sampled_blocks, stiff_states, system_graph
 from .guards import check_work
 from .simulation import DEFAULT_SOLVER_OPTIONS, simulate
-from .solvers import SOLVERS, ButcherTableau, get_solver
+from .solvers import SOLVERS, ButcherTableau, RosenbrockTableau, get_solver
 
 __all__ = ["simulate", "simulate_batch", "DEFAULT_SOLVER_OPTIONS", "ENGINES",
            "available_engines", "system_graph", "sampled_blocks", "AlgebraicLoopError",
-           "SOLVERS", "ButcherTableau", "get_solver", "check_work", "step_convergence",
-           "StepConvergence"]
+           "SOLVERS", "ButcherTableau", "RosenbrockTableau", "get_solver", "stiff_states",
+           "check_work", "step_convergence", "StepConvergence"]

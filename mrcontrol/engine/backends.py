@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .core import make_functions, rk_step
+from .core import make_functions, rk_step, rosenbrock_scheme
 from .solvers import RK4
 
 __all__ = ["Problem", "ENGINES", "available_engines", "run_numpy", "run_jax", "jax_function",
@@ -161,7 +161,7 @@ _COMPILED = {}
 ROWS_FROM = 32
 
 
-def _jax_scheme(solver, derivative, rows, stack, split):
+def _jax_scheme(solver, derivative, rows, stack, split, one_trace=False):
     """``rk(x, t0, h, stage, params, held) -> (x_new, outputs at t0)`` of a tableau.
 
     The first stage is traced apart from the others: it also gives the
@@ -172,11 +172,17 @@ def _jax_scheme(solver, derivative, rows, stack, split):
     stage ``s`` evaluates the right-hand side at ``x + a[s][s-1] h k_prev``
     and ``t0 + a[s][s-1] h`` (for such a scheme ``a[s][s-1] = c[s]``) on the
     inputs at its node, and the step adds ``h * sum(b[s] k_s)``. Any other
-    tableau has its stages unrolled.
+    tableau has its stages unrolled. With ``one_trace`` such a scheme runs
+    all its stages in the loop, each also giving the outputs, of which the
+    first stage's are kept: the right-hand side is traced once, which halves
+    the code to compile (what pays under differentiation, whose code is
+    several times larger).
     """
     import jax
     import jax.numpy as jnp
 
+    if solver.implicit:         # a linearly implicit (Rosenbrock) scheme
+        return rosenbrock_scheme(solver, derivative, rows, stack, split)
     tree_map = jax.tree_util.tree_map
     count, nodes = solver.stages, solver.node_index
     c = [float(v) for v in solver.c]
@@ -190,6 +196,22 @@ def _jax_scheme(solver, derivative, rows, stack, split):
         coef_a = jnp.asarray([0.0] + [float(solver.a[i][i - 1]) for i in range(1, count)])
         coef_b = jnp.asarray(b)
         node = jnp.asarray(nodes)
+
+        def rk_one_trace(x, t0, h, stage, params, held):
+            def body(carry, s):
+                acc, k_prev = carry
+                x_stage = tree_map(lambda a, k: a + (coef_a[s] * h) * k, x, k_prev)
+                k, y = derivative(t0 + coef_a[s] * h, stack(x_stage), list(stage[node[s]]),
+                                  params, held, rows)
+                k = split(k)
+                return (tree_map(lambda a, q: a + coef_b[s] * q, acc, k), k), y
+
+            zero = tree_map(jnp.zeros_like, x)
+            (acc, _), ys = jax.lax.scan(body, (zero, zero), jnp.arange(count))
+            return tree_map(lambda a, q: a + h * q, x, acc), ys[0]
+
+        if one_trace:
+            return rk_one_trace
 
         def rk(x, t0, h, stage, params, held):
             k1, y = first(x, t0, stage, params, held)
@@ -228,7 +250,8 @@ def _jax_scheme(solver, derivative, rows, stack, split):
     return rk
 
 
-def jax_function(graph, rows, return_x, layout="rows", materialize=None, solver=RK4):
+def jax_function(graph, rows, return_x, layout="rows", materialize=None, solver=RK4,
+                 checkpoint=False, one_trace=False):
     """The (uncompiled) JAX function of a graph: ``run(x0, params, grid arrays, inputs)``.
 
     ``run(x0, params, time, starts, steps, ends, flags, stage_inputs,
@@ -255,6 +278,13 @@ def jax_function(graph, rows, return_x, layout="rows", materialize=None, solver=
     Sampled leaves (:func:`mrcontrol.sampled`) keep their held outputs in the
     loop carry; a sub-step whose ``flags`` are set renews them
     (``lax.cond``, so the held blocks run only at their sample instants).
+
+    With ``checkpoint`` (for reverse-mode differentiation), each output
+    interval is a ``jax.checkpoint``: the backward pass keeps only the loop
+    carry (state and held outputs) of every interval and recomputes the
+    interval's steps, in place of storing every intermediate of every step.
+    ``one_trace`` traces the right-hand side once per step, not twice (see
+    ``_jax_scheme``), which halves the code that a derivative compiles.
     """
     import jax
     import jax.numpy as jnp
@@ -271,7 +301,7 @@ def jax_function(graph, rows, return_x, layout="rows", materialize=None, solver=
     def split(x):
         return x if layout != "rows" else tuple(x[k] for k in range(n))
 
-    rk = _jax_scheme(solver, derivative, rows, stack, split)
+    rk = _jax_scheme(solver, derivative, rows, stack, split, one_trace)
 
     def step(carry, item, params):
         x, held = carry
@@ -309,7 +339,8 @@ def jax_function(graph, rows, return_x, layout="rows", materialize=None, solver=
             return jnp.concatenate([a, jnp.broadcast_to(value, a.shape[1:])[None]], axis=0)
 
         _, (ys, xs) = jax.lax.scan(
-            interval, (split(x0), held0),
+            jax.checkpoint(interval, prevent_cse=False) if checkpoint else interval,
+            (split(x0), held0),
             (last(starts, time[-1]), last(steps, 0.0), last(ends, time[-1]),
              last(flags, False), jnp.arange(n_intervals + 1)))
         return ys, xs

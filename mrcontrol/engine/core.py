@@ -14,7 +14,9 @@ breakpoint falls inside it, so that no jump is ever integrated across; the
 sub-steps of an output interval are padded to the same count with
 zero-length steps (which change nothing), so the compiled loop has fixed
 shapes. :func:`rk_step` is one step of any explicit scheme
-(:class:`~mrcontrol.engine.solvers.ButcherTableau`); :func:`sample_flags`
+(:class:`~mrcontrol.engine.solvers.ButcherTableau`), or of a linearly
+implicit one (:class:`~mrcontrol.engine.solvers.RosenbrockTableau`,
+:func:`rosenbrock_step`, for stiff systems); :func:`sample_flags`
 marks the sub-steps that end on a sample instant of a sampled block (its
 held outputs are renewed there).
 """
@@ -27,8 +29,10 @@ from fractions import Fraction
 
 import numpy as np
 
-__all__ = ["make_functions", "TimeGrid", "rk_step", "step_plan", "sample_flags",
-           "sample_instants"]
+from ..blocks.declaration import namespace
+
+__all__ = ["make_functions", "TimeGrid", "rk_step", "rosenbrock_step", "rosenbrock_scheme",
+           "jacobian", "step_plan", "sample_flags", "sample_instants"]
 
 
 def make_functions(graph, xp, materialize=False):
@@ -227,8 +231,10 @@ def rk_step(tableau, derivative, x, t0, h, stage, params, held=(), rows=None):
     the held outputs of sampled leaves (constant over the step). Written with
     array operators only, for numpy or JAX arrays. With ``rows``, returns
     ``(x_new, outputs at t0)``, the outputs from the first stage's
-    evaluation.
+    evaluation. A linearly implicit tableau steps with :func:`rosenbrock_step`.
     """
+    if tableau.implicit:
+        return rosenbrock_step(tableau, derivative, x, t0, h, stage, params, held, rows)
     stages, update = step_plan(tableau)
     slopes, y0 = [], None
     for i, (c, node, combination) in enumerate(stages):
@@ -242,6 +248,148 @@ def rk_step(tableau, derivative, x, t0, h, stage, params, held=(), rows=None):
         slopes.append(k)
     x_new = _increment(x, h, update, slopes)
     return x_new if rows is None else (x_new, y0)
+
+
+def jacobian(derivative, t, x, u, params, held=(), rows=None, rate=None):
+    """``(f, outputs, J, f_t)``: the derivative at ``(t, x)``, its Jacobian and time rate.
+
+    ``J`` has shape ``(N, n, n)``, ``J[k, i, j] = d f_i / d x_j`` of scenario
+    ``k`` (the scenarios are independent); ``outputs`` are the system
+    outputs ``rows`` from the same evaluation; ``f_t`` is the rate of ``f``
+    along time with the inputs moving at ``rate`` (one row per input, or
+    ``None`` for ``f_t = 0``). On JAX arrays all are exact: forward-mode
+    derivatives, one per state and one for ``f_t``, in one vectorised
+    evaluation (differentiable again, for :func:`jax.grad` through a
+    simulation). On numpy arrays they are forward differences, one
+    evaluation per state (steps ``sqrt(eps) (1 + |x_j|)``) and one for ``f_t``.
+    """
+    xp = namespace(x)
+    n, size = x.shape
+    rows = () if rows is None else rows
+    if xp is np:
+        f0, y0 = derivative(t, x, u, params, held, rows)
+        f_t = 0.0 * f0
+        if rate is not None and any(np.any(r != 0) for r in rate):
+            dt = 1e-8 * max(1.0, abs(t))
+            dt = (t + dt) - t
+            moved = [row + dt * r for row, r in zip(u, rate)]
+            f_t = (derivative(t + dt, x, moved, params, held) - f0) / dt
+        return f0, y0, _difference_jacobian(derivative, t, x, u, params, held, f0), f_t
+    import jax
+
+    inputs = xp.stack(u) if u else xp.zeros((0, size))
+
+    def f(state, time, signals):
+        return derivative(time, state, [row for row in signals], params, held, rows)
+
+    rates = 0.0 * inputs if rate is None else xp.broadcast_to(xp.stack(rate), inputs.shape)
+    tangent_x = xp.concatenate([xp.broadcast_to(xp.eye(n)[:, :, None], (n, n, size)),
+                                xp.zeros((1, n, size))])
+    tangent_t = xp.concatenate([xp.zeros(n), xp.ones(1)])
+    tangent_u = xp.concatenate([xp.zeros((n,) + inputs.shape), rates[None]])
+    time = xp.asarray(t, dtype=x.dtype)
+    (f0, y0), (cols, _) = jax.vmap(
+        lambda a, b, c: jax.jvp(f, (x, time, inputs), (a, b, c)),
+        out_axes=((None, None), (0, 0)))(tangent_x, tangent_t, tangent_u)
+    # cols[j, i, k] = d f_i / d x_j in scenario k; the last is f_t
+    return f0, y0, xp.transpose(cols[:n], (2, 1, 0)), cols[n]
+
+
+def _difference_jacobian(derivative, t, x, u, params, held, f0):
+    """The Jacobian ``(N, n, n)`` by differences on both sides, all in one evaluation.
+
+    The ``2 n`` shifted states are scenarios of one batch (the per-scenario
+    inputs, parameters and held outputs repeated). Of the forward and the
+    backward difference, the smaller where they agree in sign and 0 where
+    not (minmod): across a switch of the loop (a current that jumps from 0
+    to its maximum between two states a rounding apart) one of them is huge
+    and the derivative the scheme needs is the other.
+    """
+    n, size = x.shape
+    delta = np.sqrt(np.finfo(float).eps) * (1.0 + np.abs(x))
+    count = 2 * n
+
+    def tiled(value):
+        value = np.asarray(value)
+        if size > 1 and value.ndim and value.shape[-1] == size:
+            return np.tile(value, (1,) * (value.ndim - 1) + (count,))
+        return value
+
+    shifted = np.tile(x, (1, count)).reshape(n, count, size)
+    for j in range(n):
+        shifted[j, j] += delta[j]
+        shifted[j, n + j] -= delta[j]
+    values = derivative(t, shifted.reshape(n, count * size), [tiled(r) for r in u],
+                        {k: tiled(v) if isinstance(v, np.ndarray) else v
+                         for k, v in params.items()}, tuple(tiled(h) for h in held))
+    values = np.asarray(values).reshape(n, count, size)
+    forward = (values[:, :n] - f0[:, None]) / delta[None]      # [i, j, k]
+    backward = (f0[:, None] - values[:, n:]) / delta[None]
+    small = np.where(np.abs(forward) <= np.abs(backward), forward, backward)
+    return np.where(forward * backward > 0, small, 0.0).transpose(2, 0, 1)
+
+
+def rosenbrock_step(tableau, derivative, x, t0, h, stage, params, held=(), rows=None):
+    """One step of the linearly implicit scheme ``tableau`` from ``t0`` of length ``h``.
+
+    Forms ``W = I / (gamma h) - J`` with the Jacobian of the whole system at
+    the step's start (:func:`jacobian`), inverts it once per scenario, and
+    solves each stage with it (:class:`~mrcontrol.engine.solvers.RosenbrockTableau`).
+    Arguments and returns as :func:`rk_step`; a step of length 0 returns
+    ``x`` (the grid's padding), without a division by zero.
+    """
+    xp = namespace(x)
+    n = x.shape[0]
+    h_safe = xp.where(h > 0, h, 1.0)
+    index = tableau.node_index
+    inputs = [[row for row in stage[k]] for k in range(len(tableau.nodes))]
+    rate = None
+    if inputs[0]:
+        rate = [sum(w * values[m] for w, values in zip(tableau.rate_weights, inputs)) / h_safe
+                for m in range(len(inputs[0]))]
+    f0, y0, jac, f_t = jacobian(derivative, t0, x, inputs[index[0]], params, held, rows, rate)
+    inverse = xp.linalg.inv(xp.eye(n) / (tableau.gamma * h_safe) - jac)
+
+    def solve(r):       # (n, N) -> (n, N), scenario by scenario
+        return xp.transpose(xp.matmul(inverse, xp.transpose(r)[:, :, None])[:, :, 0])
+
+    slopes = []
+    for i in range(tableau.stages):
+        if i == 0:
+            f = f0
+        else:
+            x_i = x
+            for j, q in enumerate(tableau.a[i]):
+                if q:
+                    x_i = x_i + q * slopes[j]
+            f = derivative(t0 + tableau.alpha[i] * h_safe, x_i, inputs[index[i]], params, held)
+        for j, q in enumerate(tableau.c[i]):
+            if q:
+                f = f + (q / h_safe) * slopes[j]
+        if tableau.gammas[i]:
+            f = f + (tableau.gammas[i] * h_safe) * f_t
+        slopes.append(solve(f))
+    x_new = x
+    for q, k in zip(tableau.m, slopes):
+        if q:
+            x_new = x_new + q * k
+    x_new = xp.where(h > 0, x_new, x)
+    return x_new if rows is None else (x_new, y0)
+
+
+def rosenbrock_scheme(tableau, derivative, rows, stack, split):
+    """The JAX engine's step ``rk(x, t0, h, stage, params, held) -> (x_new, outputs)``.
+
+    :func:`rosenbrock_step` on the stacked state; ``stack`` and ``split``
+    convert the engine's state layout (see
+    :func:`mrcontrol.engine.backends.jax_function`).
+    """
+    def rk(x, t0, h, stage, params, held):
+        x_new, y = rosenbrock_step(tableau, derivative, stack(x), t0, h, stage, params, held,
+                                   rows)
+        return split(x_new), y
+
+    return rk
 
 
 class TimeGrid:

@@ -13,6 +13,13 @@ different stages (the plant: its displacements from the state alone, its
 accelerations once the damper force is known) is called once per stage. A
 cycle of direct feedthrough is an algebraic loop, reported with the names of
 the blocks in it.
+
+A block declares states that are stiff (their local rates far above what an
+explicit step of about 1 ms follows, e.g. a Bouc-Wen hysteretic variable) by
+the names in its attribute ``mrcontrol_stiff_states`` (:data:`STIFF_ATTRIBUTE`,
+read by :func:`stiff_states`); a system with such a block is integrated by a
+linearly implicit scheme when no ``solver`` is chosen
+(:data:`mrcontrol.engine.solvers.STIFF_SOLVER`).
 """
 
 from __future__ import annotations
@@ -24,7 +31,43 @@ import numpy as np
 
 from ..blocks.declaration import block_info, namespace, sample_time
 
-__all__ = ["Leaf", "SystemGraph", "system_graph", "AlgebraicLoopError", "sampled_blocks"]
+__all__ = ["Leaf", "SystemGraph", "system_graph", "AlgebraicLoopError", "sampled_blocks",
+           "stiff_states", "STIFF_ATTRIBUTE"]
+
+#: Attribute of a block naming its stiff states (a sequence of state names).
+STIFF_ATTRIBUTE = "mrcontrol_stiff_states"
+
+
+def stiff_states(block):
+    """The names of the states a block declares stiff (its :data:`STIFF_ATTRIBUTE`).
+
+    Parameters
+    ----------
+    block : control.InputOutputSystem
+        A block (an interconnect declares nothing itself).
+
+    Returns
+    -------
+    tuple of str
+        Empty for a block that declares none.
+
+    Raises
+    ------
+    ValueError
+        If the attribute names a state the block does not have.
+    """
+    names = getattr(block, STIFF_ATTRIBUTE, None)
+    if names is None:
+        return ()
+    if isinstance(names, str):
+        names = (names,)
+    names = tuple(names)
+    labels = list(getattr(block, "state_labels", []) or [])
+    unknown = [s for s in names if s not in labels]
+    if unknown:
+        raise ValueError(f"block {block.name!r} declares stiff states {unknown} that it does "
+                         f"not have; its states are {labels}")
+    return names
 
 
 class AlgebraicLoopError(ValueError):
@@ -61,6 +104,9 @@ class Leaf:
         Indices of the outputs equal to the state derivative, in state order,
         for a continuous block that declares them
         (:attr:`mrcontrol.blocks.BlockInfo.derivative_outputs`).
+    stiff : tuple of int
+        Indices (in the block's state) of the states it declares stiff
+        (:func:`stiff_states`).
     """
 
     block: object
@@ -73,6 +119,7 @@ class Leaf:
     key: object
     sample_time: float | None = None
     derivative_outputs: tuple | None = None
+    stiff: tuple = ()
 
 
 def _linear_functions(sys):
@@ -122,9 +169,10 @@ def _leaf(sys, name, start):
     derivative = None
     if info is not None and info.derivative_outputs and sys.nstates and period is None:
         derivative = _checked_derivative_outputs(sys, name, info.derivative_outputs)
+    stiff = tuple(sys.state_labels.index(s) for s in stiff_states(sys))
     return Leaf(block=sys, name=name, updfcn=updfcn, outfcn=outfcn, depends=depends,
                 states=slice(start, start + sys.nstates), array_api=array_api, key=key,
-                sample_time=period, derivative_outputs=derivative)
+                sample_time=period, derivative_outputs=derivative, stiff=stiff)
 
 
 def _checked_derivative_outputs(sys, name, names):
@@ -249,6 +297,8 @@ class SystemGraph:
         Number of states of the system.
     sampled : tuple of int
         Leaves whose outputs are held between samples.
+    stiff : tuple of int
+        The system states that blocks declare stiff (:func:`stiff_states`).
     key : tuple
         Structural key: equal for systems that compute the same function.
     """
@@ -263,7 +313,8 @@ class SystemGraph:
         self.schedule = self._schedule()
         self.sampled = tuple(b for b, leaf in enumerate(self.leaves)
                              if leaf.sample_time is not None)
-        self.key = (tuple(leaf.key for leaf in self.leaves), self.sampled,
+        self.stiff = tuple(leaf.states.start + k for leaf in self.leaves for k in leaf.stiff)
+        self.key = (tuple(leaf.key for leaf in self.leaves), self.sampled, self.stiff,
                     tuple(tuple(c) for c in self.leaf_inputs), tuple(self.outputs),
                     tuple(self.schedule))
 

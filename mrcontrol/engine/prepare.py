@@ -79,16 +79,17 @@ def choose_engine(engine, graph):
     return engine
 
 
-def choose_solver(solver, engine):
+def choose_solver(solver, engine, graph=None):
     """The fixed-step scheme for ``engine``: a tableau, or ``None`` for python-control.
 
     ``solver`` is a name of :data:`mrcontrol.engine.solvers.SOLVERS`, a
     :class:`~mrcontrol.engine.solvers.ButcherTableau`, or ``None`` for
-    ``mrcontrol.config.defaults["engine.solver"]``. The python-control
-    engine integrates with :func:`scipy.integrate.solve_ivp` and refuses any
-    other scheme than the default.
+    ``mrcontrol.config.defaults["engine.solver"]`` (``STIFF_SOLVER`` where
+    the ``graph`` has stiff states). The python-control engine integrates
+    with :func:`scipy.integrate.solve_ivp` and refuses any other scheme than
+    the default.
     """
-    tableau = get_solver(solver)
+    tableau = get_solver(solver, stiff=graph is not None and bool(graph.stiff))
     if engine == "python-control":
         if solver is not None and tableau != get_solver(None):
             raise ValueError(
@@ -228,7 +229,7 @@ def prepare(system, roads, duration, *, n=None, params=None, inputs=None, x0=Non
     """
     graph = system_graph(system)
     engine = choose_engine(engine, graph)
-    tableau = choose_solver(solver, engine)
+    tableau = choose_solver(solver, engine, graph)
     duration = positive(duration, "duration")
     dt = positive(dt, "dt")
     step = default_step(system, dt) if step is None else positive(step, "step")
