@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+import mrcontrol
 from mrcontrol.damper import (
     SPENCER_1997,
     SpencerBoucWen,
@@ -150,3 +151,9 @@ def test_gradient_through_the_stiff_scheme():
     assert value == pytest.approx(rms(3000.0), rel=1e-10)
     difference = (rms(3001.0) - rms(2999.0)) / 2.0      # measured: equal to 1e-6 relative
     assert gradient["controller_c_sky"] == pytest.approx(difference, rel=1e-4)
+
+
+def test_an_explicit_solver_on_stiff_states_warns():
+    loop = mrcontrol.closed_loop(mrcontrol.skyhook(), damper=mrcontrol.SpencerBoucWen())
+    with pytest.warns(UserWarning, match=r"solver 'rk4' is explicit.*damper_z"):
+        mrcontrol.simulate(loop, mrcontrol.paper_step(), 0.005, engine="numpy", solver="rk4")

@@ -13,6 +13,7 @@ from __future__ import annotations
 import collections
 import math
 import numbers
+import warnings
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -87,9 +88,18 @@ def choose_solver(solver, engine, graph=None):
     ``mrcontrol.config.defaults["engine.solver"]`` (``STIFF_SOLVER`` where
     the ``graph`` has stiff states). The python-control engine integrates
     with :func:`scipy.integrate.solve_ivp` and refuses any other scheme than
-    the default.
+    the default. An explicit scheme chosen for a graph with stiff states
+    warns: it runs at the declared step, where it is stable or not, but not
+    accurate.
     """
-    tableau = get_solver(solver, stiff=graph is not None and bool(graph.stiff))
+    stiff = graph is not None and bool(graph.stiff)
+    tableau = get_solver(solver, stiff=stiff)
+    if stiff and solver is not None and not tableau.implicit and engine != "python-control":
+        names = ", ".join(graph.system.state_labels[k] for k in graph.stiff)
+        warnings.warn(f"solver {tableau.name!r} is explicit, and blocks of this system declare "
+                      f"stiff states ({names}): its results may be inaccurate at any practical "
+                      "step; leave solver=None for the linearly implicit 'ros3', or check with "
+                      "mrcontrol.engine.step_convergence", UserWarning, stacklevel=4)
     if engine == "python-control":
         if solver is not None and tableau != get_solver(None):
             raise ValueError(
