@@ -231,3 +231,51 @@ def test_sensor_bandwidth_is_checked_whatever_the_controller_reads(controller, b
     with pytest.raises(error, match="sensor_bandwidth"):
         closed_loop(controller, sensor_bandwidth=bandwidth)
     assert closed_loop(controller, sensor_bandwidth=50.0).input_labels == ["x_r"]
+
+
+# --- ADD on random roads (docs/controllers.rst, "ADD on random roads") ---
+
+def test_add_is_savaresis_rule_in_this_plants_sign_convention():
+    # Savaresi et al. 2005: the damper force on the body is -c v_rel with
+    # c = c_max where a_s v_rel > 0, so that it opposes the body acceleration.
+    # Here the plant takes -F_MR on the body (a_s falls with F_MR) and the
+    # damper's force grows with the current, so c_max is i_max.
+    car = mrcontrol.QuarterCarParams()
+    x = np.zeros(6)
+    a_s = [mrcontrol.model.plant_dynamics(x, [0.0, f], car)[4] for f in (0.0, 100.0)]
+    assert a_s[1] - a_s[0] == pytest.approx(-100.0 / car.m_s)
+    s = SIGNALS
+    hard = _law(add_controller(width=0.0, i_max=1.5, i_min=0.1), **s) == 1.5
+    body_force = -np.where(hard, 4000.0, 300.0) * s["v_rel"]     # a viscous two-state damper
+    np.testing.assert_array_equal(hard, s["a_s"] * s["v_rel"] > 0)
+    assert np.all(body_force[hard] * s["a_s"][hard] < 0)
+
+
+@pytest.mark.parametrize("factory", [add_controller, sh_add])
+def test_default_switching_width_lets_add_switch_on_a_random_road(factory):
+    # Regression: a width of 0.5 m^2/s^3 held ADD's current near 1 A on ISO C
+    # roads, where |a_s v_rel| is a few 1e-2 m^2/s^3 (signals of that scale
+    # here): the law then never switched. The default switches like the exact law.
+    rng = np.random.default_rng(5)
+    s = {"a_s": rng.normal(scale=1.5, size=400), "v_rel": rng.normal(scale=0.08, size=400),
+         "v_s": rng.normal(scale=0.15, size=400)}
+    exact = _law(factory(width=0.0), **s)
+    default = np.abs(_law(factory(), **s) - exact)
+    assert np.mean(default < 0.05) > 0.9
+    assert np.mean(np.abs(_law(factory(width=0.5), **s) - exact) < 0.05) < 0.1
+
+
+@pytest.mark.slow
+def test_add_and_the_random_road_designs_beat_the_passive_car_on_iso_c():
+    # 20 s of ISO C at 10 m/s, 3 seeds (the table of benchmarks/add_random_roads.py):
+    # passive 1.073 m/s^2, the old ADD 1.646, the ADD of today and the iso_c designs ~1.0.
+    from mrcontrol.paper import tuned_controller
+    loops = {"passive": None, "add": add_controller(),
+             "add iso_c": tuned_controller("add", design="iso_c"),
+             "sh_add iso_c": tuned_controller("sh_add", design="iso_c")}
+    frame = mrcontrol.compare_on_roads(loops, "C", (10,), 20.0, seeds=(0, 1, 2),
+                                       metrics=("a_w",))
+    mean = frame.groupby("controller")["a_w"].mean()
+    assert mean["passive"] == pytest.approx(1.073, abs=2e-3)
+    for name in ("add", "add iso_c", "sh_add iso_c"):
+        assert mean[name] < 0.95 * mean["passive"], name

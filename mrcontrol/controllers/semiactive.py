@@ -21,6 +21,15 @@ microsecond steps. Outside ``|s| > 3 width`` the smooth law is the exact one
 to 0.25 % of the current range; ``width = 0`` gives the exact switch (use it
 with the fixed-step :func:`mrcontrol.simulate_batch`).
 
+The width must stay well below the values ``s`` takes on the road driven,
+or the law never switches: on an ISO 8608 class C road at 10-20 m/s the
+median of ``|a_s v_rel|`` is only 0.03-0.07 m^2/s^3 (against tens on the
+paper's 0.1 m step). A width of 0.5 m^2/s^3, the default of ADD and SH-ADD
+before, kept their current near ``(i_min + i_max) / 2`` there: a damper held
+at about 1 A, 50-60 % worse than the passive car in ISO 2631-1 ``a_w``. The
+defaults are now 1e-3 (m^2/s^2 or m^2/s^3), below 5 % of the median on class
+C and within 0.1 % of the exact switch's ``a_w`` there (``tests/test_controllers.py``).
+
 Sign conventions: the damper force acts as ``-F_MR`` on the body and
 ``+F_MR`` on the wheel, and ``v_rel = v_s - v_us`` is positive in extension.
 An ideal skyhook damper pushes the body with ``-c_sky v_s``, so the wanted
@@ -284,19 +293,27 @@ def hybrid_skyhook_groundhook(gain=3000.0, alpha=0.7, width=1e-3, name="controll
                                      "width": _NONNEGATIVE})
 
 
-def add_controller(i_max=2.0, i_min=0.0, width=0.5, name="controller"):
+def add_controller(i_max=2.0, i_min=0.0, width=1e-3, name="controller"):
     """Acceleration-driven damper, ADD (Savaresi et al. 2005).
 
     ``i_max`` if ``a_s v_rel > 0`` else ``i_min``: optimal for body
     acceleration without road preview. ``a_s`` is read through the sensor
     filter of the closed loop.
 
+    Savaresi's damper force on the body is ``-c v_rel`` with
+    ``c = c_max`` if ``a_s v_rel > 0``: it opposes the body acceleration.
+    The plant's ``F_MR`` acts as ``-F_MR`` on the body and grows with the
+    current, so the rule reads the same here (the reversed rule is about
+    three times worse than the passive car on an ISO C road).
+
     Parameters
     ----------
     i_max, i_min : float, optional
         Currents (A); 2 and 0 by default.
     width : float, optional
-        Switching width on ``a_s v_rel`` (m^2/s^3), >= 0; default 0.5.
+        Switching width on ``a_s v_rel`` (m^2/s^3), >= 0; default 1e-3. Keep
+        it well below the typical ``|a_s v_rel|`` of the road (see the
+        module notes): a wide switch holds the current near its middle.
     name : str, optional
         Block name.
 
@@ -311,7 +328,7 @@ def add_controller(i_max=2.0, i_min=0.0, width=0.5, name="controller"):
                              max_step=ON_OFF_STEP)
 
 
-def sh_add(alpha=2 * np.pi * 1.5, i_max=2.0, i_min=0.0, width=0.5, name="controller"):
+def sh_add(alpha=2 * np.pi * 1.5, i_max=2.0, i_min=0.0, width=1e-3, name="controller"):
     """Mixed skyhook-ADD (Savaresi & Spelta 2007).
 
     Skyhook (``v_s v_rel > 0``) where ``a_s^2 - alpha^2 v_s^2 <= 0``, i.e.
@@ -329,7 +346,7 @@ def sh_add(alpha=2 * np.pi * 1.5, i_max=2.0, i_min=0.0, width=0.5, name="control
         Switching width (m^2/s^3), >= 0, applied to ``alpha v_s v_rel`` in
         the skyhook region and to ``a_s v_rel`` in the ADD region (both in
         the same unit); the regions blend over ``alpha width`` of
-        ``alpha^2 v_s^2 - a_s^2``. Default 0.5.
+        ``alpha^2 v_s^2 - a_s^2``. Default 1e-3 (see :func:`add_controller`).
     name : str, optional
         Block name.
 
