@@ -147,3 +147,15 @@ def test_step_convergence_checks_its_arguments():
         step_convergence(CAR, ROAD, 0.1, rtol=0.0)
     with pytest.raises(ValueError, match="outputs"):
         step_convergence(CAR, ROAD, 0.1, outputs=["nope"])
+
+
+def test_a_study_checks_its_whole_work_before_it_runs(monkeypatch):
+    from mrcontrol.studies import plan
+
+    def never(*args, **kwargs):
+        raise AssertionError("a chunk ran")
+
+    monkeypatch.setattr(plan, "run_chunk", never)
+    with pytest.raises(ValueError, match=r"study would take .* 1,000,000 scenario"):
+        mrcontrol.study(["passive"], "C", speeds=[10.0], seeds=10**6, duration=1000.0,
+                        engine="numpy")

@@ -19,12 +19,16 @@ the chunks of a worker that dies are rescheduled by dask.
 
 from __future__ import annotations
 
+import math
 import sys
 import uuid
 
 import numpy as np
 
+from .. import config
 from ..blocks.checks import file_path, integer, positive
+from ..engine.guards import check_work
+from ..model.signals import STATE_NAMES
 from .plan import chunk_costs, factor_columns, run_chunk, study_chunks, study_plan
 from .progress import progress_bar
 from .spec import DEFAULT_STUDY_METRICS, StudySpec
@@ -181,6 +185,12 @@ def run_study(spec, *, client=None, chunk_size=DEFAULT_CHUNK_SIZE, output=None,
     if on_chunk is not None and not callable(on_chunk):
         raise TypeError(f"on_chunk must be a callable or None, got {type(on_chunk).__name__}")
     chunks = study_chunks(spec, chunk_size)
+    # the work of the whole study, before anything runs: every scenario's steps
+    # times at least the car's states (a loop has more), as simulate_batch counts it
+    step = config.defaults["engine.step"] if spec.step is None else spec.step
+    check_work(math.ceil(spec.duration / step), sum(stop - start for _, start, stop, _ in chunks),
+               len(STATE_NAMES), caller="study",
+               hint="fewer scenarios (seeds, speeds, roads), a shorter duration or a larger step")
     store = None
     if output is not None:
         output = file_path(output, "output")
