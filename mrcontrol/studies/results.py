@@ -13,6 +13,8 @@ or parameter values.
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..blocks.checks import real, sequence
 
 __all__ = ["study_summary", "study_ranking", "study_improvement"]
@@ -32,6 +34,8 @@ def _check_table(table):
     if missing:
         raise ValueError(f"table must be {accepted}; it has no column(s) "
                          f"{', '.join(missing)}")
+    if table.empty:
+        raise ValueError("table has no rows: a study's table holds one row per scenario")
     return table
 
 
@@ -50,13 +54,21 @@ def _metric_names(table, metrics):
     if known is None:   # a table without attrs: columns after "seed" are metrics
         columns = list(table.columns)
         known = columns[columns.index("seed") + 1:] if "seed" in columns else []
+    import pandas as pd
+
     if metrics is None:
-        return list(known)
-    metrics = _names(metrics, "metrics")
-    missing = [m for m in metrics if m not in table.columns]
-    if missing:
-        raise ValueError(f"the table has no metric column(s) {', '.join(map(repr, missing))}; "
-                         f"its metrics are {', '.join(known) or 'none'}")
+        metrics = list(known)
+    else:
+        metrics = _names(metrics, "metrics")
+        missing = [m for m in metrics if m not in table.columns]
+        if missing:
+            raise ValueError(f"the table has no metric column(s) "
+                             f"{', '.join(map(repr, missing))}; its metrics are "
+                             f"{', '.join(known) or 'none'}")
+    text = [m for m in metrics if not pd.api.types.is_numeric_dtype(table[m])]
+    if text:
+        raise TypeError(f"table: metric column {text[0]!r} must hold numbers, got "
+                        f"{table[text[0]].dtype} values")
     return metrics
 
 
@@ -96,14 +108,17 @@ def _own_factors(table, factors):
     return [f for f in factors if f != "controller" and not acts[f].all()]
 
 
-def _by(table, by):
+def _by(table, by, refused=()):
+    """``by`` as a list of factor columns (not metrics, nor one of ``refused``)."""
     if by is None:
         return _design_factors(table)
     by = _names(by, "by")
-    missing = [b for b in by if b not in table.columns]
-    if missing or not by:
-        raise ValueError(f"by must name factor columns of the table ({', '.join(_FIXED[1:])}, "
-                         f"parameters), got {by!r}")
+    metrics = set(_metric_names(table, None))
+    wrong = [b for b in by if b not in table.columns or b in metrics or b in refused]
+    if wrong or not by:
+        factors = [c for c in _factor_names(table) if c not in refused and c != "scenario"]
+        raise ValueError(f"by must name factor columns of the table ({', '.join(factors)}), "
+                         f"got {by!r}")
     return by
 
 
@@ -129,7 +144,8 @@ def study_summary(table, metrics=None, by=None, percentiles=(5, 50, 95)):
         Index ``by`` (empty -- NaN -- where a factor does not act on a
         group, e.g. the speed of a road not driven at one); columns
         ``(metric, statistic)`` with statistics ``mean``, ``std``,
-        ``p<q>`` and ``n``.
+        ``p<q>`` and ``n``; ``std`` is NaN (undefined) for a group of
+        one scenario (``n`` = 1).
 
     Raises
     ------
@@ -180,7 +196,10 @@ def study_ranking(table, metric, by=None, lower_is_better=True):
     Raises
     ------
     ValueError
-        For an unknown metric or factor.
+        For an unknown metric or factor, or ``by`` naming the controller
+        (the ranked factor) or a metric.
+    TypeError
+        If ``lower_is_better`` is not True or False.
     """
     metric = _metric_names(_check_table(table), [metric])[0]
     if by is None:
@@ -188,7 +207,9 @@ def study_ranking(table, metric, by=None, lower_is_better=True):
         own = _own_factors(table, design)
         by = [f for f in design if f != "controller" and f not in own]
     else:
-        by = _by(table, by)
+        by = _by(table, by, refused=("controller",))
+    if not isinstance(lower_is_better, (bool, np.bool_)):
+        raise TypeError(f"lower_is_better must be True or False, got {lower_is_better!r}")
     means = table.groupby([*by, "controller"], observed=True, dropna=False)[metric].mean()
     ranks = means.groupby(level=list(range(len(by))), observed=True, dropna=False).rank(
         ascending=bool(lower_is_better), method="min")
