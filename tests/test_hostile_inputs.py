@@ -211,7 +211,6 @@ def test_roads_at_any_time(data):
     factory = data.draw(st.sampled_from(_ROAD_FACTORIES), label="road")
     road = factory(**_ROADS[factory])
     t = data.draw(st.one_of(FINITE, st.lists(FINITE, max_size=4).map(np.array), NUMBER))
-    assume(not _beyond_float(t))                 # KNOWN_GAPS
     height = outcome(road, t, names=("t",))
     if height is not None:
         assert np.shape(height) == np.shape(t)
@@ -737,35 +736,12 @@ def test_the_hostile_input_count():
 
 # --- known gaps (modules owned elsewhere) -----------------------------------------------
 
-def _array(value):
-    return isinstance(value, np.ndarray)
-
-
-def _beyond_float(value):
-    return isinstance(value, int) and not isinstance(value, bool) and abs(value) > 1.7e308
-
-
-def _huge(value):
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and value > 1e300
-
-
 #: Arguments whose hostile values meet a gap: skipped by the fuzz, and each listed in
 #: :data:`KNOWN_GAPS`, a strict xfail that fails as soon as its fix lands.
-_ENGINE_GAPS = (("road_input", _array), ("engine", _array), ("dt", _huge))
+_ENGINE_GAPS = ()
 KNOWN_GAPS = {
-    "road_input array (engine/batch.py _check_system: numpy's truth-value error)": lambda:
-        mrcontrol.simulate_batch(_CAR, [_STEP], 0.004, engine="numpy",
-                                 road_input=np.zeros(0)),
-    "engine array (engine: numpy's truth-value error)": lambda:
-        mrcontrol.simulate(_CAR, _STEP, 0.004, engine=np.array([1.0, 2.0])),
-    "dt = 1.8e305 (engine/prepare.py default_step: OverflowError)": lambda:
-        mrcontrol.simulate(_CAR, _STEP, 0.004, engine="numpy", dt=1.797693134862316e305),
-    "a time beyond the float range (roads/profiles.py Road.__call__: OverflowError)": lambda:
-        roads.step()(10**400),
     "metric_gradient return_value='no' (analysis/gradient.py: any truthy value)": lambda:
         mrcontrol.metric_gradient(_CAR, **{**_GRADIENT, "return_value": "no"}),
-    "solver= on python-control (engine/simulation.py: silently ignored)": lambda:
-        mrcontrol.simulate(_CAR, _STEP, 0.01, engine="python-control", solver="rk4"),
 }
 
 
@@ -808,3 +784,28 @@ _CONFLICTS = {
 def test_conflicting_arguments_are_errors(case):
     with pytest.raises((ValueError, TypeError)):
         _CONFLICTS[case]()
+
+
+#: Gaps the fuzz found and that are closed: each now a plain error naming its argument.
+CLOSED_GAPS = {
+    "road_input array": (lambda: mrcontrol.simulate_batch(_CAR, [_STEP], 0.004, engine="numpy",
+                                                          road_input=np.zeros(0)),
+                         TypeError, "road_input"),
+    "engine array": (lambda: mrcontrol.simulate(_CAR, _STEP, 0.004, engine=np.array([1.0, 2.0])),
+                     TypeError, "engine"),
+    "dt beyond any duration": (lambda: mrcontrol.simulate(_CAR, _STEP, 0.004, engine="numpy",
+                                                          dt=1.797693134862316e305),
+                               ValueError, "dt"),
+    "a time beyond the float range": (lambda: roads.step()(10**400), ValueError, "t must"),
+    "solver= on python-control": (lambda: mrcontrol.simulate(_CAR, _STEP, 0.01,
+                                                             engine="python-control",
+                                                             solver="rk4"),
+                                  ValueError, "solver"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CLOSED_GAPS))
+def test_closed_gaps(case):
+    call, error, word = CLOSED_GAPS[case]
+    with pytest.raises(error, match=word):
+        call()

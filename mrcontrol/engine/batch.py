@@ -19,6 +19,9 @@ __all__ = ["simulate_batch"]
 
 
 def _check_system(system, road_input):
+    if not isinstance(road_input, str):
+        raise TypeError(f"road_input must be the name (str) of the system's road input, got "
+                        f"{type(road_input).__name__}")
     controller_like = isinstance(system, control.NonlinearIOSystem) and \
         road_input not in system.input_labels and \
         set(system.output_labels) <= {"F_desired", "i_cmd"}

@@ -28,7 +28,7 @@ from .graph import system_graph
 from .guards import check_work
 from .solvers import get_solver
 
-__all__ = ["default_step", "choose_engine", "choose_solver",
+__all__ = ["default_step", "engine_name", "choose_engine", "choose_solver",
            "check_params", "prepare", "problems", "run_problem", "sampled_inputs"]
 
 # Stage inputs per chunk stay below this (bytes); larger batches run in chunks.
@@ -51,8 +51,17 @@ def default_step(system, dt=None):
     return step
 
 
+def engine_name(engine):
+    """``engine`` checked to be a name (a ``str``) or ``None``; the engine is checked later."""
+    if engine is not None and not isinstance(engine, str):
+        raise TypeError(f"engine must be one of {', '.join(map(repr, ENGINES))} or None, "
+                        f"got {type(engine).__name__}")
+    return engine
+
+
 def choose_engine(engine, graph):
     """The engine to run ``graph`` on: ``engine``, or the fastest that can for ``None``."""
+    engine = engine_name(engine)
     if engine is None:
         if "jax" in available_engines() and not graph.unsupported():
             return "jax"
@@ -101,7 +110,7 @@ def choose_solver(solver, engine, graph=None):
                       "step; leave solver=None for the linearly implicit 'ros3', or check with "
                       "mrcontrol.engine.step_convergence", UserWarning, stacklevel=4)
     if engine == "python-control":
-        if solver is not None and tableau != get_solver(None):
+        if solver is not None:
             raise ValueError(
                 f"solver {tableau.name!r} applies to the fixed-step engines ('numpy', 'jax'); "
                 "the python-control engine integrates with scipy's solve_ivp: choose its "
@@ -242,9 +251,9 @@ def prepare(system, roads, duration, *, n=None, params=None, inputs=None, x0=Non
     tableau = choose_solver(solver, engine, graph)
     duration = positive(duration, "duration")
     dt = positive(dt, "dt")
-    step = default_step(system, dt) if step is None else positive(step, "step")
     if dt > duration:
         raise ValueError(f"dt must be <= duration ({duration!r} s), got {dt!r}")
+    step = default_step(system, dt) if step is None else positive(step, "step")
     if step > dt * (1 + 1e-9):
         raise ValueError(f"step must be <= dt ({dt!r} s), got {step!r}")
     if duration / dt > 1e12:

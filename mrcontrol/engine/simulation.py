@@ -19,7 +19,7 @@ parameters) and into the same response (:mod:`.response`):
 from __future__ import annotations
 
 from .backends import run_jax, run_numpy
-from .prepare import prepare, run_problem, sampled_inputs
+from .prepare import engine_name, prepare, run_problem, sampled_inputs
 from .reference import DEFAULT_SOLVER_OPTIONS, run_reference, solver_options
 from .response import engine_response
 
@@ -123,6 +123,7 @@ def simulate(system, road, duration, *, engine=None, params=None, dt=1e-3, step=
     >>> resp.outputs["x_p"].shape
     (4001,)
     """
+    engine = engine_name(engine)
     uses_solver = solve_ivp_method is not None or solve_ivp_kwargs is not None
     if uses_solver and engine is None:
         engine = "python-control"       # solver options only mean something there

@@ -54,7 +54,10 @@ class Road:
         ValueError
             If a time is not finite (NaN or infinite).
         """
-        t_arr = np.asarray(t, dtype=float)
+        try:
+            t_arr = np.asarray(t, dtype=float)
+        except OverflowError:
+            raise ValueError("t must be finite times (s), got an int beyond floats") from None
         bad = ~np.isfinite(t_arr)
         if bad.any():
             raise ValueError(f"t must be finite times (s), got {float(t_arr[bad].flat[0])!r}")
