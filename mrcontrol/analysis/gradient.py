@@ -5,22 +5,39 @@ traceable metric of the registry by name (``"rms:a_p"``, ``"peak:F_MR"``:
 the same reduction that evaluates it on a response,
 :attr:`mrcontrol.metrics.Metric.reduction`), or any function of the response
 written with array operations -- with respect to named python-control
-parameters, through the whole JAX-compiled fixed-step simulation (reverse mode
-through the ``lax.scan``).
+parameters, through the whole JAX-compiled fixed-step simulation: on one
+road, or as the mean over a batch of roads and parameter draws (a Monte Carlo
+estimate of the expected metric).
+
+Two modes. Forward mode carries one tangent per parameter through the
+simulation as extra columns of the batch: each column block simulates the
+same scenarios, its tangent is that of one parameter, so a gradient costs one
+batched forward simulation of ``len(params)`` times the scenarios, with no
+memory of the past steps. Reverse mode runs the simulation, then back through
+it with every output interval checkpointed (``jax.checkpoint``: the backward
+pass recomputes an interval's steps from its stored state); its cost does not
+grow with the number of parameters. On a CPU, the backward pass of the fuzzy
+controller's right-hand side splits into many more kernels than the forward
+one, so for a few scenarios and parameters forward mode is several times
+faster, and reverse mode pays only for many parameters
+(:data:`FORWARD_PARAMETERS`, ``benchmarks/bench_gradient.py``).
 """
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..blocks.checks import real_array
-from ..engine.backends import jax_arguments, jax_function
+from ..config import jax_workers
+from ..engine.backends import ROWS_FROM, jax_arguments, jax_function
 from ..engine.prepare import prepare, problems
 from ..metrics.registry import get_metric, traceable_metrics
 
-__all__ = ["metric_gradient", "TracedResponse"]
+__all__ = ["metric_gradient", "TracedResponse", "GRADIENT_MODES",
+           "FORWARD_PARAMETERS"]
 
 
 @dataclass
@@ -35,10 +52,15 @@ class TracedResponse:
         Every output of the system by name, as arrays of the engine's
         namespace (JAX arrays under differentiation): write the metric with
         ``xp = array_api_compat.array_namespace(...)`` or ``jax.numpy``.
+    scenario : int or integer array, optional
+        Index of the scenario in the batch (the order of the roads and
+        draws; a JAX integer under differentiation), to read values of the
+        scenario's own, e.g. ``baseline[response.scenario]``.
     """
 
     time: object
     outputs: dict
+    scenario: object = None
 
     def __post_init__(self):
         if not isinstance(self.outputs, dict) or \
@@ -54,15 +76,90 @@ class TracedResponse:
         for name, value in self.outputs.items():
             if isinstance(value, (list, tuple, np.ndarray, float, int)):
                 real_array(value, f"outputs[{name!r}]")
+        if isinstance(self.scenario, (bool, float, str, bytes)):
+            raise TypeError(f"scenario must be the index of the scenario (an integer >= 0), "
+                            f"got {self.scenario!r}")
+        if isinstance(self.scenario, int) and self.scenario < 0:
+            raise ValueError(f"scenario must be >= 0, got {self.scenario!r}")
 
 
 _CACHE = {}
+_CACHE_SIZE = 16            # compiled gradients kept, the oldest dropped first
+
+#: Differentiation modes of :func:`metric_gradient`.
+GRADIENT_MODES = ("forward", "reverse")
+
+#: Up to this many parameters, ``mode=None`` differentiates in forward mode:
+#: on a CPU a tangent costs about twice the simulation, and a reverse pass
+#: through the fuzzy loop about 10 to 35 times (``benchmarks/bench_gradient.py``).
+FORWARD_PARAMETERS = 12
 
 
-def _metric_function(metric, labels):
+class _Reads(dict):
+    """The outputs of a probe of a callable metric: records the names it reads."""
+
+    def __init__(self, values):
+        super().__init__(values)
+        self.read = set()
+
+    def __getitem__(self, name):
+        self.read.add(name)
+        return super().__getitem__(name)
+
+    def get(self, name, default=None):
+        self.read.add(name)
+        return super().get(name, default)
+
+    def _all(self):
+        self.read.update(super().keys())
+
+    def keys(self):
+        self._all()
+        return super().keys()
+
+    def values(self):
+        self._all()
+        return super().values()
+
+    def items(self):
+        self._all()
+        return super().items()
+
+    def __iter__(self):
+        self._all()
+        return super().__iter__()
+
+
+def _read_rows(metric, labels, samples):
+    """The output rows a callable metric reads, found by tracing it on shapes only.
+
+    A gradient records and differentiates only these outputs (the fuzzy loop
+    has dozens); a metric that cannot be probed gets every output.
+    """
+    import jax
+
+    read = set()
+
+    def probe(time):
+        outputs = _Reads(dict.fromkeys(labels, time))     # traced samples of that shape
+        response = TracedResponse(time, outputs, jax.numpy.asarray(0))
+        outputs.read.clear()                  # (the response's own checks read them all)
+        value = metric(response)
+        read.update(outputs.read)
+        return value
+
+    try:
+        with jax.enable_x64(True):
+            jax.eval_shape(probe, jax.ShapeDtypeStruct((samples,), jax.numpy.float64))
+    except Exception:           # the metric's own error comes from the real evaluation
+        return tuple(range(len(labels)))
+    return tuple(r for r, name in enumerate(labels) if name in read) or (0,)
+
+
+def _metric_function(metric, labels, samples):
     """Output rows, the traced function and a cache key of ``metric`` (private)."""
     if callable(metric):
-        return tuple(range(len(labels))), metric, ("callable", metric)
+        return _read_rows(metric, labels, samples), metric, ("callable", metric)
     if not isinstance(metric, str):
         raise TypeError("metric must be a traceable metric name of the registry "
                         f"({', '.join(traceable_metrics())}) or a callable of the "
@@ -84,39 +181,152 @@ def _metric_function(metric, labels):
     return (labels.index(entry.signal),), function, entry.name
 
 
+def _checked(params, draws, mode):
+    """The differentiated keys, the draws and the mode, checked before any compilation."""
+    if not isinstance(params, dict) or not params:
+        raise ValueError("params must name at least one parameter to differentiate, e.g. "
+                         "{'controller_c_sky': 3000.0}")
+    for key, value in params.items():
+        if np.ndim(value) != 0:
+            raise ValueError(f"params[{key!r}] must be one value (the point where the "
+                             f"gradient is taken), got shape {np.shape(value)}; per-scenario "
+                             "values of other parameters go in draws")
+    draws = {} if draws is None else draws
+    if not isinstance(draws, dict):
+        raise TypeError(f"draws must be a dict {{parameter key: values per scenario}}, got "
+                        f"{draws!r}")
+    both = sorted(set(params) & set(draws))
+    if both:
+        raise ValueError(f"draws: {both} are differentiated (in params); a parameter is "
+                         "either differentiated or drawn")
+    if mode is not None and mode not in GRADIENT_MODES:
+        raise ValueError(f"mode must be one of {', '.join(GRADIENT_MODES)} or None, got "
+                         f"{mode!r}")
+    return tuple(params), draws
+
+
+def _tile(value, copies, shared=1):
+    """``value`` repeated ``copies`` times along its last (scenario) axis, unless shared.
+
+    A value of no axis, or whose last axis has length ``shared``, is one for
+    every scenario (parameters: 0-d; sampled inputs: one column).
+    """
+    import jax.numpy as jnp
+
+    if jnp.ndim(value) == 0 or value.shape[-1] == shared:
+        return value
+    return jnp.tile(value, (1,) * (jnp.ndim(value) - 1) + (copies,))
+
+
+def _compiled(spec, labels, rows, function, metric_key, names, mode, size):
+    """The jitted ``(total, gradient)`` of one chunk of ``size`` scenarios (private)."""
+    import jax
+    import jax.numpy as jnp
+
+    count = len(names)
+    columns = count * size if mode == "forward" else size
+    layout = "rows" if columns >= ROWS_FROM and spec["graph"].nstates else "stacked"
+    key = (spec["graph"].key, rows, metric_key, names, spec["solver"], mode, size)
+    compiled = _CACHE.get(key)
+    if compiled is not None:
+        return compiled
+    run = jax_function(spec["graph"], rows, False, layout, solver=spec["solver"],
+                       checkpoint=mode == "reverse", one_trace=True)
+
+    def total(time, ys, weights, index):
+        # the weighted sum of the metric over the scenarios (columns of ys)
+        def one(y, scenario):
+            outputs = {labels[r]: y[:, i] for i, r in enumerate(rows)}
+            return function(TracedResponse(time, outputs, scenario))
+
+        return jnp.sum(weights * jax.vmap(one, in_axes=(2, 0))(ys, index))
+
+    if mode == "reverse":
+        def objective(theta, weights, index, x0, base, *arrays):
+            merged = dict(base)
+            merged.update({k: jnp.broadcast_to(v, (size,)) for k, v in theta.items()})
+            ys, _ = run(x0, merged, *arrays)
+            return total(arrays[0], ys, weights, index)
+
+        compiled = jax.jit(jax.value_and_grad(objective))
+    else:
+        def compiled_forward(theta, weights, index, x0, base, *arrays):
+            # one column block per parameter, each with the tangent of that parameter
+            time = arrays[0]
+            tiled = [*arrays[:-2], *(_tile(a, count) for a in arrays[-2:])]
+            merged = {k: _tile(v, count, shared=None) for k, v in base.items()}
+            columns = {k: jnp.full((count * size,), theta[k]) for k in names}
+            tangents = {k: jnp.repeat(jnp.eye(count)[i], size) for i, k in enumerate(names)}
+
+            def simulate(values):
+                return run(jnp.tile(x0, (1, count)), {**merged, **values}, *tiled)[0]
+
+            ys, dys = jax.jvp(simulate, (columns,), (tangents,))
+            primal = ys[:, :, :size]
+            value = total(time, primal, weights, index)
+            grad = {k: jax.jvp(lambda y: total(time, y, weights, index), (primal,),
+                               (dys[:, :, i * size:(i + 1) * size],))[1]
+                    for i, k in enumerate(names)}
+            return value, grad
+
+        compiled = jax.jit(compiled_forward)
+    if len(_CACHE) >= _CACHE_SIZE:            # (each tune call brings a metric of its own)
+        del _CACHE[next(iter(_CACHE))]
+    _CACHE[key] = compiled
+    return compiled
+
+
 def metric_gradient(system, road, duration, *, metric="rms:a_p", params, dt=1e-3,
                     step=None, inputs=None, x0=None, road_input="x_r", return_value=False,
-                    solver=None):
+                    solver=None, draws=None, mode=None):
     """Derivatives of a simulated metric with respect to block parameters.
+
+    On one road the metric of that simulation; on a list of roads, or with
+    ``draws`` of other parameters, the mean of the metric over the
+    scenarios (a Monte Carlo estimate of its expectation), and its gradient.
 
     Parameters
     ----------
     system : control.NonlinearIOSystem
         A system every block of which runs on JAX (mrcontrol's do).
-    road : Road or callable
-        The road.
+    road : Road or callable, or a list of them
+        The road, or one road per scenario.
     duration : float
         Simulated time (s).
     metric : str or callable, optional
         A traceable metric of the registry by name (default ``"rms:a_p"``;
         ``"rms:<signal>"`` or ``"peak:<signal>"``, see
         :func:`mrcontrol.metrics.traceable_metrics`), or a callable
-        ``metric(response) -> scalar`` of a :class:`TracedResponse`, written
-        with array operations.
+        ``metric(response) -> scalar`` of a :class:`TracedResponse` (one
+        scenario, whose index it holds), written with array operations.
     params : dict
         The parameters to differentiate with respect to, keyed
-        ``<block>_<name>`` (e.g. ``{"controller_vs_scale": 0.5}``), at the
-        values where the gradient is taken.
+        ``<block>_<name>`` (e.g. ``{"controller_vs_scale": 0.5}``), each at
+        one value, shared by every scenario: where the gradient is taken.
     dt, step : float, optional
         Output period and integration step (s), as for
         :func:`mrcontrol.simulate`.
     inputs, x0, road_input : optional
-        As for :func:`mrcontrol.simulate`.
+        As for :func:`mrcontrol.simulate_batch`.
     return_value : bool, optional
-        Also return the metric's value.
+        Also return the metric's value (the mean over the scenarios).
     solver : str or ButcherTableau, optional
         Fixed-step scheme, as for :func:`mrcontrol.simulate`; by default
         ``mrcontrol.config.defaults["engine.solver"]`` (``"rk4"``).
+    draws : dict, optional
+        Values per scenario of parameters that are not differentiated
+        (``{"plant_m_s": masses}``, one value per road, or any number of
+        values on one road), as ``params`` of :func:`mrcontrol.simulate_batch`.
+    mode : {None, "forward", "reverse"}, optional
+        ``"forward"`` carries one tangent per parameter through the
+        simulation, as extra columns of the batch (no memory of the past
+        steps; it costs about two batched simulations of ``len(params)``
+        times the scenarios); ``"reverse"`` runs the simulation once and
+        back through it, each output interval checkpointed (its cost does not
+        grow with the number of parameters, but on a CPU it is 10 to 35
+        forward simulations; the memory is one state per output sample and
+        scenario). ``None`` (default): forward up to
+        :data:`FORWARD_PARAMETERS` parameters, reverse beyond.
 
     Returns
     -------
@@ -128,43 +338,53 @@ def metric_gradient(system, road, duration, *, metric="rms:a_p", params, dt=1e-3
     ------
     ValueError
         If JAX is not installed, a block cannot run on JAX, a key is unknown,
-        a value is out of range or not a scalar, or the metric is unknown or
-        not traceable (the message lists the traceable ones).
+        a value is out of range or not a scalar, a key is both differentiated
+        and drawn, the mode is unknown, or the metric is unknown or not
+        traceable (the message lists the traceable ones).
     """
     import jax
 
-    if not isinstance(params, dict) or not params:
-        raise ValueError("params must name at least one parameter to differentiate, e.g. "
-                         "{'controller_c_sky': 3000.0}")
-    spec = prepare(system, road, duration, params=params, inputs=inputs, x0=x0,
+    names, draws = _checked(params, draws, mode)
+    spec = prepare(system, road, duration, params={**params, **draws}, inputs=inputs, x0=x0,
                    road_input=road_input, dt=dt, step=step, engine="jax", solver=solver)
-    if spec["n"] != 1 or any(np.ndim(spec["params"][k]) for k in params):
-        raise ValueError("metric_gradient differentiates one scenario: give scalar parameter "
-                         "values and one road")
     labels = list(system.output_labels)
-    rows, function, metric_key = _metric_function(metric, labels)
+    rows, function, metric_key = _metric_function(metric, labels, spec["grid"].time.size)
     spec["rows"] = rows
-    names = tuple(params)
-    (_, _, problem), = problems(spec)
-    key = (spec["graph"].key, rows, metric_key, names, spec["solver"])
+    n = spec["n"]
+    if mode is None:
+        mode = "forward" if len(names) <= FORWARD_PARAMETERS else "reverse"
+    value, gradient = 0.0, dict.fromkeys(names, 0.0)
     with jax.enable_x64(True):
-        compiled = _CACHE.get(key)
-        if compiled is None:
-            run = jax_function(spec["graph"], rows, False, "stacked", solver=spec["solver"])
-
-            def objective(theta, x0, base, *arrays):
-                merged = dict(base)
-                merged.update({k: jax.numpy.broadcast_to(v, (1,)) for k, v in theta.items()})
-                ys, _ = run(x0, merged, *arrays)
-                outputs = {labels[r]: ys[:, i, 0] for i, r in enumerate(rows)}
-                return function(TracedResponse(arrays[0], outputs))
-
-            compiled = _CACHE[key] = jax.jit(jax.value_and_grad(objective))
-        x0_arr, base, *arrays = jax_arguments(problem)
-        theta = {k: jax.numpy.asarray(float(spec["params"][k])) for k in names}
-        value, grad = compiled(theta, x0_arr, base, *arrays)
-        gradient = {k: float(grad[k]) for k in names}
-        value = float(value)
+        jobs = []
+        for start, stop, problem in problems(spec):
+            size = problem.size
+            compiled = _compiled(spec, labels, rows, function, metric_key, names, mode, size)
+            weights = jax.numpy.asarray(np.arange(size) < stop - start, dtype=float)
+            index = jax.numpy.asarray(np.minimum(start + np.arange(size), stop - 1))
+            theta = {k: jax.numpy.asarray(float(spec["params"][k])) for k in names}
+            jobs.append((compiled, theta, (weights, index), jax_arguments(problem)))
+        for total, grad in _run_chunks(jobs):
+            value += float(total)
+            for k in names:
+                gradient[k] += float(grad[k])
+    value /= n
+    gradient = {k: v / n for k, v in gradient.items()}
     if not (np.isfinite(value) and all(np.isfinite(v) for v in gradient.values())):
         raise ValueError(f"the metric or its gradient is not finite at {params!r}")
     return (value, gradient) if return_value else gradient
+
+
+def _run_chunks(jobs):
+    """Each chunk's ``(total, gradient)``; the first alone (it compiles), the others on threads."""
+    import jax
+
+    def one(job):
+        compiled, theta, (weights, index), args = job
+        with jax.enable_x64(True):            # (a thread of its own)
+            return compiled(theta, weights, index, *args)
+
+    first = one(jobs[0])
+    if len(jobs) == 1:
+        return [first]
+    with ThreadPoolExecutor(min(len(jobs) - 1, jax_workers())) as pool:
+        return [first, *pool.map(one, jobs[1:])]

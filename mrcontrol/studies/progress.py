@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-__all__ = ["progress_bar"]
+__all__ = ["progress_bar", "finish"]
 
 
 class _Quiet:
@@ -28,3 +28,11 @@ def progress_bar(progress, total, *, unit, desc, initial=0):
     disable = None if progress is None else not progress
     return tqdm(total=total, initial=initial, unit=unit, desc=desc, disable=disable,
                 file=sys.stderr)
+
+
+def finish(bar):
+    """Fill ``bar`` to its total and close it: a run that stops early (converged) is done."""
+    remaining = getattr(bar, "total", None), getattr(bar, "n", None)
+    if None not in remaining and remaining[0] > remaining[1]:
+        bar.update(remaining[0] - remaining[1])
+    bar.close()

@@ -18,8 +18,16 @@ gets worse than the passive car's is penalised. By default the weight is on
 ``"gradient"``
     :func:`scipy.optimize.minimize` (L-BFGS-B, within the bounds) with the
     exact gradient of ``J`` from :func:`mrcontrol.metric_gradient`
-    (autodiff through the JAX simulation): local, a few dozen simulations;
+    (forward-mode autodiff through the JAX simulation, one tangent per
+    parameter): local, each iteration about two simulations per parameter;
     every metric must be traceable (``"rms:<signal>"``, ``"peak:<signal>"``).
+
+Robust tuning: with a list of roads, and ``draws`` of other parameters (a
+Monte Carlo of the conditions the design will meet), ``J`` is the mean over
+the scenarios of each scenario's ``J``, every metric normalised by the
+passive car on that scenario (its road, and its draw of the car's
+parameters); both methods optimise that mean, the gradient method by the
+gradient of the mean over the batch.
 """
 
 from __future__ import annotations
@@ -34,7 +42,7 @@ from ..blocks.checks import real, real_array
 from ..engine.batch import simulate_batch
 from ..loop.closedloop import closed_loop
 from ..metrics.registry import evaluate_metric, get_metric, traceable_metrics
-from .progress import progress_bar
+from .progress import finish, progress_bar
 
 __all__ = ["TuningResult", "tuning_objective", "tune", "DEFAULT_WEIGHTS", "TUNING_METHODS"]
 
@@ -47,6 +55,10 @@ DEFAULT_WEIGHTS = {"rms:a_p": 1.0}
 
 #: Metrics held to the passive car's by default.
 _CONSTRAINED = ("rms:suspension_travel", "rms:tyre_force")
+
+# L-BFGS-B stops when an iteration lowers the objective by less than this,
+# relative (differential evolution stops on a population spread of 1e-3).
+_FTOL = 1e-6
 
 
 def _metrics(weights, constrained):
@@ -115,7 +127,8 @@ def tuning_objective(response, baseline, weights=None, constrained=_CONSTRAINED,
     response : control.TimeResponseData
         Batched (multi-trace) responses of the candidates.
     baseline : dict
-        The passive car's value of every metric, by metric name.
+        The passive car's value of every metric, by metric name: one value,
+        or one per trace of ``response``.
     weights : dict, optional
         Weights by metric name of the registry (:data:`DEFAULT_WEIGHTS`).
     constrained : sequence of str, optional
@@ -145,7 +158,8 @@ def tuning_objective(response, baseline, weights=None, constrained=_CONSTRAINED,
     missing = [k for k in keys if k not in baseline]
     if missing:
         raise ValueError(f"baseline lacks the metric(s) {missing}")
-    base = {k: real(baseline[k], f"baseline[{k!r}]", low=0.0, low_open=True) for k in keys}
+    base = {k: real_array(baseline[k], f"baseline[{k!r}]", low=0.0, low_open=True)
+            for k in keys}
     if not isinstance(response, control.TimeResponseData):
         raise TypeError("response must be a control.TimeResponseData, got "
                         f"{type(response).__name__}")
@@ -179,16 +193,19 @@ def _keys(loop, bounds):
     return keys
 
 
-def _gradient_search(loop, keys, road, duration, baseline, weights, constrained, penalty,
-                     step, maxiter, callback):
+def _gradient_search(loop, keys, scenarios, duration, baseline, objective, step, maxiter,
+                     callback):
     import jax.numpy as jnp
 
     from ..analysis.gradient import metric_gradient
 
-    weights, constrained, used = _metrics(weights, constrained)
+    roads, draws = scenarios
+    weights, constrained, used, penalty = objective
 
     def objective_of(response):
-        ratios = {k: m.traced(response.outputs) / baseline[k] for k, m in used.items()}
+        # each scenario's ratios to the passive car on that scenario
+        ratios = {k: m.traced(response.outputs) / jnp.asarray(baseline[k])[response.scenario]
+                  for k, m in used.items()}
         value = sum(w * ratios[k] for k, w in weights.items())
         for k in constrained:
             value = value + penalty * jnp.maximum(ratios[k] - 1.0, 0.0) ** 2
@@ -198,20 +215,50 @@ def _gradient_search(loop, keys, road, duration, baseline, weights, constrained,
 
     def fun(z):
         params = {keys[s][0]: keys[s][1] + spans[s] * z[i] for i, s in enumerate(keys)}
-        value, grad = metric_gradient(loop, road, duration, metric=objective_of,
-                                      params=params, step=step, return_value=True)
+        value, grad = metric_gradient(loop, roads, duration, metric=objective_of,
+                                      params=params, draws=draws, step=step,
+                                      return_value=True)
         return value, np.array([grad[keys[s][0]] * spans[s] for s in keys])
 
     return scipy.optimize.minimize(fun, np.full(len(keys), 0.5), jac=True, method="L-BFGS-B",
                                    bounds=[(0.0, 1.0)] * len(keys),
-                                   options={"maxiter": maxiter}, callback=callback)
+                                   options={"maxiter": maxiter, "ftol": _FTOL},
+                                   callback=callback)
+
+
+def _scenarios(road, draws, loop):
+    """The roads (one, or a list), the checked draws and the scenario count."""
+    roads = list(road) if isinstance(road, (list, tuple)) else road
+    if isinstance(roads, list) and not roads:
+        raise ValueError("road must be a road or a non-empty list of roads")
+    draws = {} if draws is None else draws
+    if not isinstance(draws, dict):
+        raise TypeError(f"draws must be a dict {{parameter key: values per scenario}}, got "
+                        f"{draws!r}")
+    checked, sizes = {}, set()
+    for key, values in draws.items():
+        if key not in loop.params:
+            raise ValueError(f"draws: the loop has no parameter {key!r}; its parameters are "
+                             f"{', '.join(loop.params)}")
+        values = real_array(values, f"draws[{key!r}]")
+        if values.ndim != 1 or values.size == 0:
+            raise ValueError(f"draws[{key!r}] must be a 1-D array of values, one per "
+                             f"scenario, got shape {values.shape}")
+        checked[key] = values
+        sizes.add(values.size)
+    if isinstance(roads, list):
+        sizes.add(len(roads))
+    if len(sizes) > 1:
+        raise ValueError(f"road and draws must give one value per scenario, got "
+                         f"{sorted(sizes)} scenarios")
+    return roads, checked, sizes.pop() if sizes else 1
 
 
 def tune(controller, bounds, road, duration, *, weights=None,
          constrained=_CONSTRAINED, damper=None, car=None,
          method="differential_evolution", maxiter=15, popsize=8, seed=0, step=None,
-         penalty=100.0, engine=None, progress=None, **loop_options):
-    """Optimise a controller's parameters on a road.
+         penalty=100.0, engine=None, progress=None, draws=None, **loop_options):
+    """Optimise a controller's parameters on a road, or on average over many.
 
     Parameters
     ----------
@@ -224,8 +271,9 @@ def tune(controller, bounds, road, duration, *, weights=None,
         (``{"c_sky": (500, 10000)}`` is ``controller_c_sky``), or any
         python-control parameter key of the loop (``"plant_c_s"``, or a
         block of the user's own).
-    road : Road
-        Road to tune on.
+    road : Road or list of Road
+        Road to tune on, or one road per scenario: the objective is then the
+        mean over the scenarios (each normalised by the passive car on it).
     duration : float
         Simulated time (s).
     weights : dict, optional
@@ -253,7 +301,13 @@ def tune(controller, bounds, road, duration, *, weights=None,
         Engine of the batched simulations of differential evolution.
     progress : bool, optional
         Show a progress bar over the iterations; ``None`` (default) shows it
-        on an interactive terminal only (needs tqdm).
+        on an interactive terminal only (needs tqdm). A search that stops
+        early (converged) fills the bar.
+    draws : dict, optional
+        Values per scenario of parameters of the loop that are not tuned
+        (``{"plant_m_s": masses}``): one per road of a list, or any number on
+        one road. Plant parameters apply to the passive car of the
+        normalisation as well.
     **loop_options
         Passed to :func:`mrcontrol.closed_loop`.
 
@@ -267,30 +321,49 @@ def tune(controller, bounds, road, duration, *, weights=None,
         If a parameter name is not one of the controller's (the message lists
         them), a bound is not ``low < high``, a metric name is unknown (the
         message lists the registered ones) or, for ``method="gradient"``, not
-        traceable, or the method is unknown.
+        traceable, the method is unknown, or the roads and draws do not give
+        one value per scenario.
     """
     if not bounds:
         raise ValueError("bounds must name at least one parameter")
     if method not in TUNING_METHODS:
         raise ValueError(f"method must be one of {', '.join(TUNING_METHODS)}, got {method!r}")
     _, _, used = _metrics(weights, constrained)
+    penalty = real(penalty, "penalty", low=0.0)
     untraceable = [k for k, m in used.items() if not m.traceable]
     if method == "gradient" and untraceable:
         raise ValueError(f"weights or constrained: method='gradient' needs metrics JAX can "
                          f"trace ({', '.join(traceable_metrics())}), got {untraceable}")
     loop = closed_loop(controller, damper=damper, car=car, **loop_options)
     keys = _keys(loop, bounds)
+    roads, draws, count = _scenarios(road, draws, loop)
+    tuned = sorted(k for k, _, _ in keys.values() if k in draws)
+    if tuned:
+        raise ValueError(f"draws: {tuned} are tuned (in bounds); a parameter is either "
+                         "tuned or drawn")
     outputs = list(dict.fromkeys(s for m in used.values() for s in m.signals)) or None
-    reference = simulate_batch(closed_loop(None, car=car), road, duration, step=step,
-                               outputs=outputs, engine=engine)
-    baseline = {k: float(np.atleast_1d(evaluate_metric(reference, k))[0]) for k in used}
+    passive = closed_loop(None, car=car)
+    reference = simulate_batch(passive, roads, duration, step=step, outputs=outputs,
+                               engine=engine,
+                               params={k: v for k, v in draws.items() if k in passive.params}
+                               or None)
+    baseline = {k: np.broadcast_to(np.atleast_1d(evaluate_metric(reference, k)), (count,))
+                for k in used}
 
     def run(columns):
+        # every candidate on every scenario, candidate by candidate
         columns = np.atleast_2d(columns)
-        values = {keys[s][0]: columns[i] for i, s in enumerate(keys)}
-        response = simulate_batch(loop, road, duration, params=values, step=step,
-                                  outputs=outputs, engine=engine)
-        return tuning_objective(response, baseline, weights, constrained, penalty)
+        candidates = columns.shape[1]
+        values = {keys[s][0]: np.repeat(columns[i], count) for i, s in enumerate(keys)}
+        values.update({k: np.tile(v, candidates) for k, v in draws.items()})
+        response = simulate_batch(
+            loop, roads * candidates if isinstance(roads, list) else roads, duration,
+            params=values, step=step, outputs=outputs, engine=engine)
+        objective, ratios = tuning_objective(
+            response, {k: np.tile(v, candidates) for k, v in baseline.items()}, weights,
+            constrained, penalty)
+        return (objective.reshape(candidates, count).mean(axis=1),
+                {k: v.reshape(candidates, count).mean(axis=1) for k, v in ratios.items()})
 
     bar = progress_bar(progress, maxiter, unit="iteration", desc=f"tune ({method})")
 
@@ -298,8 +371,9 @@ def tune(controller, bounds, road, duration, *, weights=None,
         bar.update(1)
 
     if method == "gradient":
-        found = _gradient_search(loop, keys, road, duration, baseline, weights, constrained,
-                                 penalty, step, maxiter, advance)
+        found = _gradient_search(loop, keys, (roads, draws or None), duration, baseline,
+                                 (*_metrics(weights, constrained), penalty), step, maxiter,
+                                 advance)
         best = np.array([keys[s][1] + (keys[s][2] - keys[s][1]) * found.x[i]
                          for i, s in enumerate(keys)])
     else:
@@ -308,7 +382,7 @@ def tune(controller, bounds, road, duration, *, weights=None,
             vectorized=True, updating="deferred", maxiter=maxiter, popsize=popsize,
             seed=seed, polish=False, tol=1e-3, callback=advance)
         best = np.atleast_1d(found.x)
-    bar.close()
+    finish(bar)
     value, ratios = run(best[:, None])
     parameters = {s: float(best[i]) for i, s in enumerate(keys)}
     return TuningResult(parameters=parameters,

@@ -1,0 +1,162 @@
+"""metric_gradient's two modes, the mean over a batch, and tune by gradient over many roads."""
+
+import numpy as np
+import pytest
+
+import mrcontrol
+from mrcontrol import closed_loop, rms, simulate, simulate_batch, skyhook, tune
+from mrcontrol.analysis.gradient import TracedResponse
+from mrcontrol.studies.progress import finish
+
+DAMPER = mrcontrol.paper.paper_damper()
+STEP = mrcontrol.step(0.05, 0.05)
+ROADS = [mrcontrol.bump(0.02, 0.05, 10.0, 0.05), mrcontrol.step(0.03, 0.1),
+         mrcontrol.bump(0.04, 0.1, 10.0, 0.1)]
+POINT = {"controller_c_sky": 3000.0, "plant_c_s": 900.0}
+DURATION = 0.3
+
+pytestmark = pytest.mark.jax
+
+
+def _mean_rms(loop, roads, params, draws=None):
+    values = {k: np.full(len(roads), v) for k, v in params.items()}
+    values.update(draws or {})
+    return float(np.mean(rms(simulate_batch(loop, roads, DURATION, params=values), "a_p")))
+
+
+@pytest.fixture(scope="module")
+def loop():
+    pytest.importorskip("jax")
+    return closed_loop(skyhook(), damper=DAMPER)
+
+
+def test_forward_mode_agrees_with_central_differences(loop):
+    value, gradient = mrcontrol.metric_gradient(loop, STEP, DURATION, params=POINT,
+                                                mode="forward", return_value=True)
+    assert value == pytest.approx(rms(simulate(loop, STEP, DURATION, params=POINT), "a_p"),
+                                  rel=1e-12)
+    for key, h in (("controller_c_sky", 1.0), ("plant_c_s", 0.5)):
+        up, down = (rms(simulate(loop, STEP, DURATION, params={**POINT, key: POINT[key] + d}),
+                        "a_p") for d in (h, -h))
+        # the loop clips and switches (skyhook, damper branches), so central
+        # differences over h carry an error of a few 1e-4 where the slope is small
+        assert gradient[key] == pytest.approx((up - down) / (2 * h), rel=1e-3), key
+
+
+@pytest.mark.slow
+def test_reverse_mode_is_the_same_derivative(loop):
+    forward = mrcontrol.metric_gradient(loop, STEP, DURATION, params=POINT, mode="forward")
+    reverse = mrcontrol.metric_gradient(loop, STEP, DURATION, params=POINT, mode="reverse")
+    for key in POINT:
+        assert reverse[key] == pytest.approx(forward[key], rel=1e-9), key
+
+
+def test_gradient_of_the_mean_over_roads_and_draws(loop):
+    draws = {"plant_m_s": np.array([320.0, 350.0, 380.0])}
+    params = {"controller_c_sky": 2500.0}
+    value, gradient = mrcontrol.metric_gradient(loop, ROADS, DURATION, params=params,
+                                                draws=draws, return_value=True)
+    assert value == pytest.approx(_mean_rms(loop, ROADS, params, draws), rel=1e-12)
+    h = 1.0
+    central = (_mean_rms(loop, ROADS, {"controller_c_sky": 2500.0 + h}, draws)
+               - _mean_rms(loop, ROADS, {"controller_c_sky": 2500.0 - h}, draws)) / (2 * h)
+    assert gradient["controller_c_sky"] == pytest.approx(central, rel=1e-4)
+    # the mean of the gradients on each scenario alone
+    alone = [mrcontrol.metric_gradient(loop, road, DURATION, params=params,
+                                       draws={"plant_m_s": draws["plant_m_s"][i:i + 1]})
+             for i, road in enumerate(ROADS)]
+    assert gradient["controller_c_sky"] == pytest.approx(
+        np.mean([g["controller_c_sky"] for g in alone]), rel=1e-10)
+
+
+@pytest.mark.slow
+def test_a_callable_metric_reads_its_scenario_index(jax, loop):
+    scale = np.array([1.0, 2.0, 4.0])
+
+    def weighted(response):
+        return jax.numpy.sqrt(jax.numpy.mean(response.outputs["a_p"] ** 2)) \
+            * jax.numpy.asarray(scale)[response.scenario]
+
+    params = {"controller_c_sky": 2500.0}
+    value = mrcontrol.metric_gradient(loop, ROADS, DURATION, metric=weighted, params=params,
+                                      return_value=True)[0]
+    each = rms(simulate_batch(loop, ROADS, DURATION, params=params), "a_p")
+    assert value == pytest.approx(np.mean(each * scale), rel=1e-12)
+
+
+def test_bad_arguments_are_refused_before_compiling(loop):
+    with pytest.raises(ValueError, match="mode"):
+        mrcontrol.metric_gradient(loop, STEP, DURATION, params=POINT, mode="sideways")
+    with pytest.raises(ValueError, match="params\\['controller_c_sky'\\]"):
+        mrcontrol.metric_gradient(loop, STEP, DURATION,
+                                  params={"controller_c_sky": np.array([1.0, 2.0])})
+    with pytest.raises(ValueError, match="draws"):
+        mrcontrol.metric_gradient(loop, STEP, DURATION, params=POINT,
+                                  draws={"plant_c_s": np.array([900.0])})
+    with pytest.raises(TypeError, match="draws"):
+        mrcontrol.metric_gradient(loop, STEP, DURATION, params=POINT, draws=[1.0])
+    with pytest.raises(TypeError, match="scenario"):
+        TracedResponse(np.zeros(3), {"a_p": np.zeros(3)}, scenario=1.5)
+    with pytest.raises(ValueError, match="scenario"):
+        TracedResponse(np.zeros(3), {"a_p": np.zeros(3)}, scenario=-1)
+
+
+@pytest.mark.slow
+def test_robust_tuning_by_gradient_is_no_worse_than_evolution():
+    pytest.importorskip("jax")
+    bounds = {"c_sky": (500.0, 8000.0)}
+    draws = {"plant_m_s": np.array([320.0, 350.0, 380.0])}
+    options = {"weights": {"rms:a_p": 1.0}, "constrained": ()}
+    evolved = tune(skyhook(), bounds, ROADS, DURATION, maxiter=4, popsize=5, draws=draws,
+                   damper=DAMPER, **options)
+    found = tune(skyhook(), bounds, ROADS, DURATION, method="gradient", maxiter=20,
+                 draws=draws, damper=DAMPER, **options)
+    # the objective is the mean over the scenarios of each one's ratio to the passive car
+    loop = closed_loop(skyhook(), damper=DAMPER)
+    passive = rms(simulate_batch(closed_loop(None), ROADS, DURATION, params=draws), "a_p")
+    tuned = rms(simulate_batch(loop, ROADS, DURATION,
+                               params={**draws, "controller_c_sky": np.full(3, found.parameters[
+                                   "c_sky"])}), "a_p")
+    assert found.objective == pytest.approx(np.mean(tuned / passive), rel=1e-9)
+    assert found.objective <= evolved.objective + 1e-6
+
+
+def test_tune_refuses_draws_that_do_not_match_the_roads():
+    bounds = {"c_sky": (500.0, 8000.0)}
+    with pytest.raises(ValueError, match="scenario"):
+        tune(skyhook(), bounds, ROADS, DURATION, draws={"plant_m_s": np.array([300.0, 320.0])})
+    with pytest.raises(ValueError, match="draws"):
+        tune(skyhook(), bounds, ROADS, DURATION, draws={"plant_nothing": np.ones(3)})
+    with pytest.raises(ValueError, match="road"):
+        tune(skyhook(), bounds, [], DURATION)
+    with pytest.raises(ValueError, match="tuned"):
+        tune(skyhook(), bounds, ROADS, DURATION, draws={"controller_c_sky": np.ones(3)})
+
+
+class _Bar:
+    def __init__(self, total):
+        self.total, self.n, self.closed = total, 0, False
+
+    def update(self, n=1):
+        self.n += n
+
+    def close(self):
+        self.closed = True
+
+
+def test_finish_fills_a_bar_that_stopped_early():
+    bar = _Bar(5)
+    bar.update(4)
+    finish(bar)
+    assert bar.n == 5 and bar.closed
+    full = _Bar(3)
+    full.update(3)
+    finish(full)
+    assert full.n == 3
+
+
+def test_tune_progress_bar_reaches_its_total(capsys):
+    tune(skyhook(500.0), {"c_sky": (500.0, 8000.0)}, STEP, 0.1, maxiter=5, popsize=2,
+         progress=True, engine="numpy")
+    err = capsys.readouterr().err
+    assert "5/5" in err
