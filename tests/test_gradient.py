@@ -99,6 +99,9 @@ def test_bad_arguments_are_refused_before_compiling(loop):
         TracedResponse(np.zeros(3), {"a_p": np.zeros(3)}, scenario=1.5)
     with pytest.raises(ValueError, match="scenario"):
         TracedResponse(np.zeros(3), {"a_p": np.zeros(3)}, scenario=-1)
+    for flag in ("no", np.nan, [0], 1, None):      # a flag is a bool, not any truthy value
+        with pytest.raises(TypeError, match="return_value must be True or False"):
+            mrcontrol.metric_gradient(loop, STEP, DURATION, params=POINT, return_value=flag)
 
 
 @pytest.mark.slow

@@ -740,8 +740,6 @@ def test_the_hostile_input_count():
 #: :data:`KNOWN_GAPS`, a strict xfail that fails as soon as its fix lands.
 _ENGINE_GAPS = ()
 KNOWN_GAPS = {
-    "metric_gradient return_value='no' (analysis/gradient.py: any truthy value)": lambda:
-        mrcontrol.metric_gradient(_CAR, **{**_GRADIENT, "return_value": "no"}),
 }
 
 
@@ -801,6 +799,10 @@ CLOSED_GAPS = {
                                                              engine="python-control",
                                                              solver="rk4"),
                                   ValueError, "solver"),
+    **{f"metric_gradient return_value={value!r}": (
+        lambda value=value: mrcontrol.metric_gradient(_CAR, **{**_GRADIENT,
+                                                               "return_value": value}),
+        TypeError, "return_value") for value in ("no", math.nan, [0])},
 }
 
 

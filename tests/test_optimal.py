@@ -45,6 +45,41 @@ def test_bad_input_is_refused_by_name(no_engine, options, argument):
         mrcontrol.optimal_current(mrcontrol.mr_quarter_car(), ROAD, DURATION, **options)
 
 
+@pytest.mark.parametrize("argument", ["default_starts", "active"])
+@pytest.mark.parametrize("value", ["no", np.nan, [0], 1, None])
+def test_a_flag_that_is_not_a_bool_is_refused(no_engine, argument, value):
+    with pytest.raises(TypeError, match=f"{argument} must be True or False"):
+        mrcontrol.optimal_current(mrcontrol.mr_quarter_car(), ROAD, DURATION,
+                                  **{argument: value})
+
+
+def _current_response(time, current):
+    return control.TimeResponseData(np.asarray(time, dtype=float),
+                                    np.asarray(current, dtype=float)[None], output_labels=["i"],
+                                    issiso=False)
+
+
+def test_current_trajectory_holds_the_mean_per_period():
+    response = _current_response(np.arange(5) * 0.1, [1.0, 3.0, 0.5, 1.5, 9.0])
+    np.testing.assert_allclose(optimal.current_trajectory(response, 0.2), [2.0, 1.0])
+
+
+@pytest.mark.parametrize("response, sample_time, error, argument", [
+    (np.nan, 0.2, TypeError, "response"),
+    (_current_response([0.0, 0.1, 0.2], [1.0, np.nan, 1.0]), 0.2, ValueError, "response"),
+    (_current_response([0.0, 0.1, 0.3], [1.0, 1.0, 1.0]), 0.1, ValueError, "response"),
+    (_current_response([0.0], [1.0]), 0.1, ValueError, "response"),
+    (control.TimeResponseData(np.arange(3) * 0.1, np.ones((1, 3)), output_labels=["x_p"],
+                              issiso=False), 0.1, ValueError, "response has no output 'i'"),
+    (_current_response(np.arange(5) * 0.1, np.ones(5)), np.nan, ValueError, "sample_time"),
+    (_current_response(np.arange(5) * 0.1, np.ones(5)), 0.3, ValueError, "sample_time"),
+    (_current_response(np.arange(5) * 0.1, np.ones(5)), 0.05, ValueError, "sample period"),
+])
+def test_current_trajectory_refuses_bad_input_by_name(response, sample_time, error, argument):
+    with pytest.raises(error, match=argument):
+        optimal.current_trajectory(response, sample_time)
+
+
 def test_a_system_without_current_input_is_refused(no_engine):
     with pytest.raises(ValueError, match="system.*i_cmd"):
         mrcontrol.optimal_current(mrcontrol.closed_loop(None), ROAD, DURATION)
@@ -235,3 +270,24 @@ def test_controller_gap_refuses_unknown_controllers_and_metrics():
         mrcontrol.controller_gap(["no_such_law"], {"step": ROAD}, DURATION)
     with pytest.raises(ValueError, match="metric"):
         mrcontrol.controller_gap(["skyhook"], {"step": ROAD}, DURATION, metric="vdv")
+    with pytest.raises(TypeError, match="active must be True or False"):
+        mrcontrol.controller_gap(["skyhook"], {"step": ROAD}, DURATION, active="no")
+
+
+@pytest.mark.parametrize("options, error, argument", [
+    ({"classes": ["A", "Z"]}, ValueError, r"classes\[1\]"),
+    ({"classes": [0.5]}, ValueError, r"classes\[0\]"),
+    ({"speeds": [10.0, -1.0]}, ValueError, r"speeds\[1\]"),
+    ({"speeds": "fast"}, TypeError, "speeds"),
+    ({"seed": 1.5}, TypeError, "seed"),
+    ({"seed": -1, "speeds": ()}, ValueError, "seed"),     # checked with no random road too
+    ({"duration": np.nan}, ValueError, "duration"),
+])
+def test_gap_roads_refuses_bad_input_by_name(options, error, argument):
+    with pytest.raises(error, match=argument):
+        mrcontrol.studies.gap_roads(**options)
+
+
+def test_gap_roads_names_each_class_and_speed():
+    roads = mrcontrol.studies.gap_roads(1.0, classes=["B"], speeds=[10.0, 20.0])
+    assert list(roads) == ["step", "bump", "ISO B 10 m/s", "ISO B 20 m/s"]

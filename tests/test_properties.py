@@ -194,7 +194,7 @@ ALIASES = {("check_signal_names", "names"): ("outputs",), ("parse_fis", "text"):
                ("real", "c_sky"), ("positive", "c_sky"), ("integer", "count"),
                ("choice", "solver"), ("real_array", "current"), ("block_name", "block"),
                ("at_most", "speed"), ("sequence", "sensors"), ("mapping", "params"),
-               ("file_path", "output")]
+               ("file_path", "output"), ("flag", "active")]
               for param in ("value", "low", "high", "low_open", "high_open", "accepted",
                             "limit")}}
 PATHS = {("read_fis", "path"), ("read_study", "output")}
@@ -202,7 +202,8 @@ PATHS = {("read_fis", "path"), ("read_study", "output")}
 #: Checks of a container only and result records, and the type of their result (items
 #: pass through unchanged).
 PASS_THROUGH = {"sequence": list, "mapping": dict, "stack_rows": np.ndarray,
-                "StepConvergence": tuple}
+                "StepConvergence": tuple, "OptimalCurrent": mrcontrol.analysis.OptimalCurrent,
+                "ActiveBound": mrcontrol.analysis.ActiveBound}
 
 #: Gaps in modules owned elsewhere (see docs/reliability.rst): strict xfail,
 #: so the test fails as soon as the fix lands and the entry must go.
@@ -296,7 +297,7 @@ def _templates():
         "choice": ("rk4", "solver", ("rk4", "heun")), "real_array": ([1.0], "current"),
         "block_name": ("plant", "block"), "at_most": (1.0, 10.0, "speed"),
         "sequence": ([1.0], "sensors"), "mapping": ({"a": 1.0}, "params"),
-        "file_path": ("out.csv", "output"),
+        "file_path": ("out.csv", "output"), "flag": (True, "active"),
         "RoadKind": (m.step, False, False),
     }
 

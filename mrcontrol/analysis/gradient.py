@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..blocks.checks import real_array
+from ..blocks.checks import flag, real_array
 from ..config import jax_workers
 from ..engine.backends import ROWS_FROM, jax_arguments, jax_function
 from ..engine.prepare import prepare, problems
@@ -309,7 +309,8 @@ def metric_gradient(system, road, duration, *, metric="rms:a_p", params, dt=1e-3
     inputs, x0, road_input : optional
         As for :func:`mrcontrol.simulate_batch`.
     return_value : bool, optional
-        Also return the metric's value (the mean over the scenarios).
+        Also return the metric's value (the mean over the scenarios);
+        ``True`` or ``False``, not any truthy value.
     solver : str or ButcherTableau, optional
         Fixed-step scheme, as for :func:`mrcontrol.simulate`; by default
         ``mrcontrol.config.defaults["engine.solver"]`` (``"rk4"``).
@@ -344,6 +345,7 @@ def metric_gradient(system, road, duration, *, metric="rms:a_p", params, dt=1e-3
     """
     import jax
 
+    return_value = flag(return_value, "return_value")
     names, draws = _checked(params, draws, mode)
     spec = prepare(system, road, duration, params={**params, **draws}, inputs=inputs, x0=x0,
                    road_input=road_input, dt=dt, step=step, engine="jax", solver=solver)

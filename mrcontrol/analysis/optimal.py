@@ -34,7 +34,7 @@ import control
 import numpy as np
 import scipy.optimize
 
-from ..blocks.checks import integer, mapping, positive, real, real_array
+from ..blocks.checks import flag, integer, mapping, positive, real, real_array
 from ..blocks.declaration import block_info
 from ..controllers.paper_fuzzy import fuzzy_controller
 from ..controllers.semiactive import skyhook
@@ -152,9 +152,33 @@ def current_trajectory(response, sample_time):
     -------
     numpy.ndarray
         One current per period of the response's duration.
+
+    Raises
+    ------
+    TypeError
+        If ``response`` is not a ``control.TimeResponseData``.
+    ValueError
+        If it has no output ``i``, fewer than two samples, a non-uniform
+        time or a current that is not finite, or if ``sample_time`` is not
+        > 0, does not divide its duration or is not a multiple of its
+        sample period.
     """
-    t = np.asarray(response.time, dtype=float)
-    i = np.asarray(response.outputs[list(response.output_labels).index("i")], dtype=float)
+    if not isinstance(response, control.TimeResponseData):
+        raise TypeError(f"response must be a control.TimeResponseData with output 'i' (A), "
+                        f"got {type(response).__name__}")
+    labels = list(response.output_labels or ())
+    if "i" not in labels:
+        raise ValueError(f"response has no output 'i' (the current), its outputs are "
+                         f"{', '.join(map(str, labels)) or 'none'}")
+    t = real_array(response.time, "response.time")
+    outputs = np.asarray(response.y)
+    if t.ndim != 1 or t.size < 2 or outputs.shape != (len(labels), t.size):
+        raise ValueError(f"response must hold one trace of at least two samples, got time "
+                         f"shape {t.shape} and outputs shape {outputs.shape}")
+    steps = np.diff(t)
+    if not (steps[0] > 0 and np.allclose(steps, steps[0], rtol=1e-6, atol=0.0)):
+        raise ValueError("response must be uniformly sampled in increasing time")
+    i = real_array(outputs[labels.index("i")], "response's current 'i'")
     n = check_divides(t[-1] - t[0], positive(sample_time, "sample_time"))
     per = check_divides(sample_time, t[1] - t[0], "the response's sample period")
     return i[:n * per].reshape(n, per).mean(axis=1)
@@ -338,9 +362,8 @@ def optimal_current(system, road, duration, *, metric="a_w", sample_time=1e-3,
     tol = positive(tol, "tol")
     optimise_starts = integer(optimise_starts, "optimise_starts", low=1)
     penalty = real(penalty, "penalty", low=0.0)
-    for argument, flag in (("default_starts", default_starts), ("active", active)):
-        if not isinstance(flag, bool):
-            raise TypeError(f"{argument} must be True or False, got {flag!r}")
+    default_starts = flag(default_starts, "default_starts")
+    active = flag(active, "active")
     labels = list(system.output_labels)
     car = _car(system)
     n_samples = check_divides(duration, dt, "dt") + 1

@@ -40,7 +40,7 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["real", "positive", "integer", "choice", "real_array", "range_text", "block_name",
-           "at_most", "sequence", "mapping", "file_path"]
+           "at_most", "sequence", "mapping", "file_path", "flag"]
 
 
 def _bound(value, name):
@@ -54,19 +54,23 @@ def _bound(value, name):
     return value
 
 
-def _flag(value, name):
-    """``True`` or ``False`` (numpy's booleans included)."""
-    if value is True or value is False:
-        return value
-    if isinstance(value, np.bool_):
+def flag(value, name):
+    """``value`` as a ``bool`` if it is ``True`` or ``False`` (numpy's too), else a TypeError.
+
+    Parameters
+    ----------
+    value, name : object, str
+        The flag and its name; ``0``, ``"no"``, ``None``, NaN and arrays are not flags.
+    """
+    if isinstance(value, (bool, np.bool_)):
         return bool(value)
     raise TypeError(f"{name} must be True or False, got {value!r}")
 
 
 def _range(low, high, low_open, high_open):
     """The checked bounds and flags of a range."""
-    return (_bound(low, "low"), _bound(high, "high"), _flag(low_open, "low_open"),
-            _flag(high_open, "high_open"))
+    return (_bound(low, "low"), _bound(high, "high"), flag(low_open, "low_open"),
+            flag(high_open, "high_open"))
 
 
 def range_text(low=None, high=None, low_open=False, high_open=False):

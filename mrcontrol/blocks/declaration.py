@@ -74,7 +74,7 @@ import control
 import numpy as np
 from array_api_compat import array_namespace
 
-from .checks import _flag, _range, block_name, mapping, positive, real_array, sequence
+from .checks import _range, block_name, flag, mapping, positive, real_array, sequence
 
 __all__ = ["BlockInfo", "ParameterKeys", "make_block", "block_info", "namespace", "renamed",
            "is_numpy", "sample_time", "stack_rows", "SAMPLE_TIME_ATTRIBUTE"]
@@ -125,7 +125,7 @@ class BlockInfo:
                 block_name(output, "feedthrough output")
                 for item in sequence(inputs, f"feedthrough[{output!r}]"):
                     block_name(item, f"feedthrough[{output!r}] input")
-        _flag(self.array_api, "array_api")
+        flag(self.array_api, "array_api")
         for short, ranges in mapping(self.param_ranges, "param_ranges").items():
             _check_ranges(short, ranges)
         for label in ("rebuild", "update_rows", "output_rows"):
@@ -382,8 +382,8 @@ def make_block(updfcn, outfcn, *, inputs, outputs, states=(), name, params=None,
         derivative_outputs = sequence(derivative_outputs, "derivative_outputs")
     if rebuild is not None and not callable(rebuild):
         raise TypeError(f"rebuild must be a callable rebuild(name) or None, got {rebuild!r}")
-    _flag(array_api, "array_api")
-    _flag(rows, "rows")
+    flag(array_api, "array_api")
+    flag(rows, "rows")
     if own and rebuild is None:
         arguments = dict(updfcn=updfcn, outfcn=outfcn, inputs=inputs, outputs=outputs,
                          states=states, params=params, feedthrough=feedthrough,

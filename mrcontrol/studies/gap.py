@@ -20,12 +20,12 @@ import numpy as np
 
 from ..analysis.objectives import objective_metric
 from ..analysis.optimal import optimal_current
-from ..blocks.checks import mapping, positive, sequence
+from ..blocks.checks import choice, flag, integer, mapping, positive, sequence
 from ..controllers.registry import CONTROLLERS, make_controller
 from ..engine.simulation import simulate
 from ..loop.closedloop import closed_loop, mr_quarter_car
 from ..model.params import QuarterCarParams
-from ..roads.iso8608 import iso8608_road
+from ..roads.iso8608 import ISO8608_CLASSES, iso8608_road
 from ..roads.profiles import bump, check_road, step
 
 __all__ = ["controller_gap", "gap_roads", "GAP_COLUMNS"]
@@ -47,22 +47,32 @@ def gap_roads(duration=4.0, *, classes=("A", "B", "C", "D", "E"), speeds=(10.0, 
     duration : float, optional
         Simulated time (s), which sets the random roads' length.
     classes : sequence of str, optional
-        ISO 8608 classes (default A-E).
+        ISO 8608 classes, each one of ``"A"`` to ``"H"`` (default A-E).
     speeds : sequence of float, optional
-        Speeds (m/s), default 10 and 20.
+        Speeds (m/s), each > 0; default 10 and 20.
     seed : int, optional
-        Seed of the random roads.
+        Seed of the random roads, >= 0.
 
     Returns
     -------
     dict
         ``{name: Road}``.
+
+    Raises
+    ------
+    ValueError, TypeError
+        For a duration or speed that is not > 0, a class that is not an
+        ISO 8608 class or a seed that is not an int >= 0; the message names
+        the argument.
     """
     duration = positive(duration, "duration")
+    classes = [choice(c, f"classes[{k}]", tuple(ISO8608_CLASSES))
+               for k, c in enumerate(sequence(classes, "classes"))]
+    speeds = [positive(v, f"speeds[{k}]") for k, v in enumerate(sequence(speeds, "speeds"))]
+    seed = integer(seed, "seed", low=0)
     roads = {"step": step(0.1, 0.5), "bump": bump(0.1, 2.0, 10.0, 0.5)}
-    for speed in sequence(speeds, "speeds"):
-        speed = positive(speed, "speeds[...]")
-        for road_class in sequence(classes, "classes"):
+    for speed in speeds:
+        for road_class in classes:
             roads[f"ISO {road_class} {speed:g} m/s"] = iso8608_road(
                 road_class, speed, max(speed * duration, 1.0), seed=seed)
     return roads
@@ -141,6 +151,7 @@ def controller_gap(controllers, roads=None, duration=4.0, *, metric="a_w", sampl
 
     named = _controllers(controllers)
     duration = positive(duration, "duration")
+    active = flag(active, "active")
     roads = gap_roads(duration) if roads is None else {
         str(k): check_road(r, f"roads[{k!r}]") for k, r in mapping(roads, "roads").items()}
     if not roads:
