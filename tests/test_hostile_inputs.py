@@ -170,14 +170,14 @@ def _costly(name, value):
 def _replace(data, valid, hostile=HOSTILE, skip=None):
     """``(kwargs, name)``: the valid keyword arguments with one of them hostile.
 
-    A valid but slow value (:func:`_costly`) or a known gap (``skip``: ``(name, predicate)``
-    pairs, see :data:`KNOWN_GAPS`) is not drawn.
+    A valid but slow value (:func:`_costly`) or a value ``skip`` excludes (``(name,
+    predicate)`` pairs) is not drawn.
     """
     name = data.draw(st.sampled_from(sorted(valid)), label="argument")
     kwargs = dict(valid)
     kwargs[name] = value = data.draw(hostile, label=name)
     assume(not _costly(name, value))
-    assume(not any(name == gap and known(value) for gap, known in skip or _ENGINE_GAPS))
+    assume(not any(name == gap and known(value) for gap, known in skip or ()))
     return kwargs, name
 
 
@@ -732,23 +732,6 @@ def test_the_hostile_input_count():
     assert default + slow >= LEAST_TOTAL
     assert f"{default + slow:,} generated" in __doc__ and f"{default:,} of them" in __doc__, \
         (default, slow)
-
-
-# --- known gaps (modules owned elsewhere) -----------------------------------------------
-
-#: Arguments whose hostile values meet a gap: skipped by the fuzz, and each listed in
-#: :data:`KNOWN_GAPS`, a strict xfail that fails as soon as its fix lands.
-_ENGINE_GAPS = ()
-KNOWN_GAPS = {
-}
-
-
-@pytest.mark.xfail(strict=True, reason="a gap in a module owned elsewhere (see the case)")
-@pytest.mark.parametrize("case", sorted(KNOWN_GAPS))
-def test_known_gaps(case):
-    with pytest.raises((ValueError, TypeError)) as error:
-        KNOWN_GAPS[case]()
-    assert not str(error.value).startswith("The truth value"), error.value
 
 
 # --- conflicting and ignored arguments -------------------------------------------------
