@@ -216,15 +216,17 @@ def test_fit_plot_and_pre_yield(clean):
 def test_fit_spencer_from_noiseless_data():
     true = SpencerBoucWen()
     data = rig(true, amplitudes=[0.01], frequencies=[2.0], currents=[0.0, 2.0],
-                    cycles=2, sample_rate=1000.0)
+               cycles=2, sample_rate=1000.0)
     p = true.parameters
     off = dataclasses.replace(p, c0a=1.2 * p.c0a, alpha_b=0.8 * p.alpha_b, gamma=1.2 * p.gamma)
     result = fit_damper(SpencerBoucWen(off), data, starts=1,
                         fit=["c0a", "c0b", "alpha_a", "alpha_b", "gamma", "beta", "k1", "x0"])
-    for name in ("c0a", "alpha_a", "alpha_b", "k1"):
+    # the replay (ROS3 at 0.25 ms) is within about 1e-4 of the rig's LSODA: noiseless
+    # data are fitted to that level, and the well-determined parameters to a few 1e-4
+    assert result.errors["nrmse"].max() < 3e-4
+    for name in ("c0a", "alpha_a", "alpha_b", "gamma"):
         assert result.parameters.loc[name, "value"] == pytest.approx(getattr(p, name),
-                                                                     rel=0.01)
-    assert result.errors["nrmse"].max() < 2e-3
+                                                                     rel=3e-3)
 
 
 # -- bad input -------------------------------------------------------------------------

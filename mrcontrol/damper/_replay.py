@@ -1,6 +1,6 @@
 """Replaying test data through a damper model with free parameters (private).
 
-Two pieces of :func:`mrcontrol.damper.fit_damper`:
+The pieces of :func:`mrcontrol.damper.fit_damper`:
 
 - *parameterisations*: which numbers of a model are its parameters, their
   scales and default bounds, a model computing with any values (JAX tracers
@@ -9,12 +9,16 @@ Two pieces of :func:`mrcontrol.damper.fit_damper`:
   Bouc-Wen, the tanh model, a user's model built as
   ``type(model)(parameters, i_max=...)``), one the Choi polynomial.
 - :func:`replay_function`: the forces of a batch of tests simulated from
-  their own velocity and current histories, from rest, as a JAX function of
-  the scaled parameters: a ``lax.scan`` over the samples of a linearly
-  implicit two-stage Rosenbrock scheme (ROS2, Verwer et al. 1999, L-stable,
-  second order) on the model's ``derivative_xp``, whose state Jacobian comes
-  from ``jax.jvp``. It is stable at any step for the stiff Bouc-Wen ``z``,
-  and ``jax.jacfwd`` differentiates it.
+  their own displacement, velocity and current histories, from rest, as a
+  JAX function of the scaled parameters: a ``lax.scan`` over the samples of
+  the linearly implicit three-stage Rosenbrock scheme ROS3 (Sandu et al.
+  1997, L-stable, third order) on the model's ``derivative_xp``, with the
+  exact state Jacobian of every test (``jax.jvp``) and the motion between
+  samples the cubic Hermite interpolant of displacement and velocity. It is
+  stable at any step for the stiff Bouc-Wen ``z``, and ``jax.jacfwd``
+  differentiates it exactly (the state Jacobian included).
+- :class:`Problem`: the compiled residual and Jacobian of a batch of tests,
+  and one bounded least-squares run.
 """
 
 from __future__ import annotations
@@ -28,10 +32,20 @@ import numpy as np
 from .choi import ChoiPolynomialDamper
 from .coefficients import ChoiCoefficients
 
-__all__ = ["parameterisation", "replay_function", "GAMMA_ROS2"]
+__all__ = ["parameterisation", "replay_function", "Problem"]
 
-#: The ROS2 constant, 1 + 1/sqrt(2).
-GAMMA_ROS2 = 1.0 + 1.0 / np.sqrt(2.0)
+#: ROS3 (Sandu, Verwer, Blom et al. 1997; order 3, L-stable) in the form of
+#: Hairer and Wanner (IV.7.25): ``W = I / (gamma h) - J``, stages
+#: ``W k_i = f(x + sum_j a_ij k_j) + sum_j (c_ij / h) k_j + h gammas_i df/dt``,
+#: ``x_new = x + sum_i m_i k_i``; ``a = (a21, a31, a32)``, ``c`` likewise.
+ROS3_GAMMA = 0.43586652150845899941601945119356
+ROS3_A = (1.0, 1.0, 0.0)
+ROS3_C = (-1.0156171083877702091975600115545, 4.0759956452537699824805835358067,
+          9.2076794298330791242156818474003)
+ROS3_M = (1.0, 6.1697947043828245592553615689730, -0.42772256543218573326238373806514)
+ROS3_GAMMAS = (ROS3_GAMMA, 0.24291996454816804366592249683314,
+               2.1851380027664058511513169485832)
+ROS3_ALPHA = (ROS3_GAMMA, ROS3_GAMMA)
 
 
 class DataclassParameters:
@@ -41,8 +55,11 @@ class DataclassParameters:
     FIXED = {"SpencerBoucWen": ("A", "n", "u_max"), }
     #: Fields that act only through the current (need two current levels).
     CURRENT = ("c0b", "c1b", "alpha_b", "eta", "c1", "alpha1")
+    #: Fields that act only through a change of the current within a test (the
+    #: coil filter's bandwidth): fitted by default only where a test has one.
+    TRANSIENT = ("eta",)
     #: Largest replay step (s) by model class name; None: the state needs none.
-    MAX_STEP = {"SpencerBoucWen": 1.25e-4, "TanhDamper": None}
+    MAX_STEP = {"SpencerBoucWen": 2.5e-4, "TanhDamper": None}
     #: Fields that may be negative (default bounds (-inf, inf)).
     SIGNED = ("x0", "k", "delta", "f0")
 
@@ -52,6 +69,7 @@ class DataclassParameters:
         fixed = self.FIXED.get(type(model).__name__, ())
         self.default_fit = tuple(n for n in self.names if n not in fixed)
         self.current_dependent = frozenset(n for n in self.names if n in self.CURRENT)
+        self.transient = frozenset(n for n in self.names if n in self.TRANSIENT)
         self.max_step = self.MAX_STEP.get(type(model).__name__, 2.5e-4)
 
     def values(self):
@@ -96,6 +114,7 @@ class ChoiParameters:
         self.names = tuple(f"{b}_{k}" for b in self.BRANCHES for k in range(7))
         self.default_fit = self.names
         self.current_dependent = frozenset(n for n in self.names if n.startswith("c_"))
+        self.transient = frozenset()
         self.max_step = 2.5e-4              # a quarter of the branch filter's tau
 
     def values(self):
@@ -155,15 +174,27 @@ def replay_function(par, values, free, scales, batch, substeps):
     scales : ndarray
         ``value = theta * scale`` for the free ones.
     batch : dict
-        ``velocity``, ``current``, ``step`` of shape ``(G, T)`` (``step[:, k]``
-        the time from sample ``k`` to ``k + 1``; 0 in the padding).
+        ``velocity``, ``displacement``, ``current``, ``step`` of shape
+        ``(G, T)`` (``step[:, k]`` the time from sample ``k`` to ``k + 1``; 0
+        in the padding).
     substeps : int
-        ROS2 steps per sample interval.
+        ROS3 steps per sample interval.
 
     Returns
     -------
     callable
         A JAX function (call it under ``jax.enable_x64(True)``).
+
+    Notes
+    -----
+    Between samples the motion is the cubic Hermite interpolant of the
+    measured displacement and velocity (the velocity its derivative, of
+    third order); each substep is one ROS3 step with the exact state
+    Jacobian of every test (``jax.jvp``, one per state) and the rate of the
+    right-hand side through the velocity, so the replay is of third order
+    and the derivative of the replay is exact (``jax.jacfwd`` differentiates
+    the Jacobian too: the model's right-hand side must be twice
+    differentiable almost everywhere, without NaN).
     """
     import jax
     import jax.numpy as jnp
@@ -183,6 +214,11 @@ def replay_function(par, values, free, scales, batch, substeps):
     x_next = np.concatenate([x_now[:, 1:], x_now[:, -1:]], axis=1)
     n_states = len(par.model.state_names)
     g = velocity.shape[0]
+    a21, a31, a32 = ROS3_A
+    c21, c31, c32 = ROS3_C
+    m1, m2, m3 = ROS3_M
+    gam1, gam2, gam3 = ROS3_GAMMAS
+    al2, al3 = ROS3_ALPHA
 
     def forces(theta):
         model = par.traced({**fixed, **{n: theta[k] * scales[k] for k, n in enumerate(free)}},
@@ -190,42 +226,138 @@ def replay_function(par, values, free, scales, batch, substeps):
         if not n_states:
             return model.force_xp(jnp.zeros((0, g, velocity.shape[1])), velocity, current)
 
-        def f(state, v, i):
-            return model.derivative_xp(state, v, i)
+        keep = [j for j in range(n_states) if j != ix]      # the integrated states
+        m = len(keep)
+        eye = jnp.eye(m)
+        units = jnp.broadcast_to(eye[:, :, None], (m, m, g))
 
-        eye = jnp.eye(n_states)
-        units = [jnp.broadcast_to(eye[j][:, None], (n_states, g)) for j in range(n_states)]
+        def full(r, motion, s):
+            """The model's state: the integrated ones and the displacement at ``s``."""
+            if ix is None:
+                return r
+            return jnp.concatenate([r[:ix], motion.position(s)[None], r[ix:]])
 
-        def ros2(state, v0, v1, i, h, diag):
-            w = 1.0 - (GAMMA_ROS2 * h) * diag
-            k1 = f(state, v0, i) / w
-            k2 = (f(state + h * k1, v1, i) - 2.0 * k1) / w
-            return state + h * (1.5 * k1 + 0.5 * k2)
+        def rate(r, motion, s, i):
+            """Their derivative at the fraction ``s`` of the sample interval."""
+            d = model.derivative_xp(full(r, motion, s), motion(s)[0], i)
+            return d if ix is None else jnp.concatenate([d[:ix], d[ix + 1:]])
 
-        def body(state, inputs):
+        def ros3(r, motion, s0, ds, i):
+            """One ROS3 step from the fraction s0 of the sample interval, of length ds."""
+            h = ds * motion.h
+            h_safe = jnp.where(h > 0, h, 1.0)
+            # the rate through the motion (df/dt) and the exact state Jacobian of
+            # every test, (m, m, G): column c in [:, c]
+            f0, f_s = jax.jvp(lambda s: rate(r, motion, s, i), (s0,), (1.0,))
+            f_t = f_s / jnp.where(motion.h > 0, motion.h, 1.0)
+            jac = jax.vmap(lambda u: jax.jvp(lambda q: rate(q, motion, s0, i), (r,), (u,))[1],
+                           out_axes=1)(units)
+            inverse = _inverse(eye[:, :, None] / (ROS3_GAMMA * h_safe) - jac)
+
+            def solve(y):
+                return jnp.einsum("ijg,jg->ig", inverse, y)
+
+            k1 = solve(f0 + (gam1 * h_safe) * f_t)
+            k2 = solve(rate(r + a21 * k1, motion, s0 + al2 * ds, i)
+                       + (c21 / h_safe) * k1 + (gam2 * h_safe) * f_t)
+            k3 = solve(rate(r + a31 * k1 + a32 * k2, motion, s0 + al3 * ds, i)
+                       + (c31 / h_safe) * k1 + (c32 / h_safe) * k2 + (gam3 * h_safe) * f_t)
+            return jnp.where(h > 0, r + m1 * k1 + m2 * k2 + m3 * k3, r)
+
+        def body(r, inputs):
             v0, v1, i, h, x0, x1 = inputs
-            if ix is not None:
-                state = state.at[ix].set(x0)
-            force = model.force_xp(state, v0, i)
-            dh = h / substeps
-            # W from the diagonal of the state Jacobian at the sample, for all its
-            # substeps (ROS2 is of order 2 for any W), held constant under jacfwd: no
-            # second derivatives of the model
-            diag = jax.lax.stop_gradient(sum(
-                jax.jvp(lambda s: f(s, v0, i), (state,), (u,))[1] * u for u in units))
+            motion = _Hermite(x0, x1, v0, v1, h)
+            force = model.force_xp(full(r, motion, 0.0), v0, i)
 
-            def substep(s, state):
-                a, b = s / substeps, (s + 1) / substeps
-                state = ros2(state, v0 + a * (v1 - v0), v0 + b * (v1 - v0), i, dh, diag)
-                if ix is not None:
-                    state = state.at[ix].set(x0 + b * (x1 - x0))
-                return state
+            def substep(k, r):
+                return ros3(r, motion, k / substeps, 1.0 / substeps, i)
 
-            state = jax.lax.fori_loop(0, substeps, substep, state)
-            return state, force
+            return jax.lax.fori_loop(0, substeps, substep, r), force
 
-        _, out = jax.lax.scan(body, jnp.zeros((n_states, g)),
+        _, out = jax.lax.scan(body, jnp.zeros((m, g)),
                               (velocity.T, v_next.T, current.T, step.T, x_now.T, x_next.T))
         return out.T
 
     return forces
+
+
+class Problem:
+    """The least-squares problems of a fit: residual and Jacobian functions, and a run."""
+
+    def __init__(self, par, values, free, scales, bounds, substeps, jacobian, max_nfev):
+        self.par, self.values, self.free, self.scales = par, values, free, scales
+        self.bounds, self.substeps, self.jacobian = bounds, substeps, jacobian
+        self.max_nfev = max_nfev
+
+    def problem(self, batch, mask, w):
+        """Compiled residual and Jacobian of the tests of ``batch`` (under enable_x64)."""
+        import jax
+        import jax.numpy as jnp
+
+        index = np.flatnonzero(mask.ravel() & (w.ravel() > 0))
+        forces = replay_function(self.par, self.values, self.free, self.scales, batch,
+                                 self.substeps)
+        measured = jnp.asarray(batch["force"].ravel()[index])
+        weight = jnp.asarray(w.ravel()[index])
+
+        def residual(theta):
+            return (forces(theta).ravel()[index] - measured) * weight
+
+        return {"residual": jax.jit(residual), "jacobian": jax.jit(jax.jacfwd(residual)),
+                "forces": forces}
+
+    def run(self, problem, start, tol=1e-8, max_nfev=None):
+        """``scipy.optimize.least_squares`` from a start ``{name: value}``."""
+        import jax.numpy as jnp
+        from scipy import optimize
+
+        fun, jac_fun = problem["residual"], problem["jacobian"]
+        theta0 = np.array([start[n] for n in self.free]) / self.scales
+        return optimize.least_squares(
+            lambda th: np.asarray(fun(jnp.asarray(th))), theta0,
+            jac=(lambda th: np.asarray(jac_fun(jnp.asarray(th)))) if self.jacobian == "jax"
+            else self.jacobian, bounds=self.bounds, method="trf", x_scale="jac",
+            max_nfev=min(self.max_nfev, max_nfev or self.max_nfev), xtol=tol, ftol=tol, gtol=tol)
+
+
+class _Hermite:
+    """The cubic Hermite motion of one sample interval, at a fraction ``s`` of it."""
+
+    def __init__(self, x0, x1, v0, v1, h):
+        self.x0, self.x1, self.v0, self.v1, self.h = x0, x1, v0, v1, h
+
+    def position(self, s):
+        h00, h10 = 2 * s ** 3 - 3 * s ** 2 + 1, s ** 3 - 2 * s ** 2 + s
+        h01, h11 = -2 * s ** 3 + 3 * s ** 2, s ** 3 - s ** 2
+        return h00 * self.x0 + h10 * self.h * self.v0 + h01 * self.x1 + h11 * self.h * self.v1
+
+    def __call__(self, s):
+        """Velocity and acceleration at the fraction ``s``."""
+        import jax.numpy as jnp
+
+        h_safe = jnp.where(self.h > 0, self.h, 1.0)
+        d00, d10, d01, d11 = 6 * s ** 2 - 6 * s, 3 * s ** 2 - 4 * s + 1, 6 * s - 6 * s ** 2, \
+            3 * s ** 2 - 2 * s
+        dd00, dd10, dd01, dd11 = 12 * s - 6, 6 * s - 4, 6 - 12 * s, 6 * s - 2
+        v = (d00 * self.x0 + d01 * self.x1) / h_safe + d10 * self.v0 + d11 * self.v1
+        a = ((dd00 * self.x0 + dd01 * self.x1) / h_safe + dd10 * self.v0
+             + dd11 * self.v1) / h_safe
+        return jnp.where(self.h > 0, v, self.v0), jnp.where(self.h > 0, a, 0.0)
+
+
+def _inverse(m):
+    """Inverses of a batch of small matrices ``(n, n, G)``, by Gauss-Jordan.
+
+    Vectorised over the tests (a handful of array operations per pivot,
+    cheap to differentiate), without pivoting: the replay's
+    ``W = I / (gamma h) - J`` is dominated by its diagonal at the replay's
+    steps.
+    """
+    import jax.numpy as jnp
+
+    n = m.shape[0]
+    a = jnp.concatenate([m, jnp.broadcast_to(jnp.eye(n)[:, :, None], m.shape)], axis=1)
+    for k in range(n):
+        row = a[k] / a[k, k]
+        a = (a - a[:, k:k + 1] * row[None]).at[k].set(row)
+    return a[:, n:]

@@ -17,13 +17,19 @@ import time
 import numpy as np
 
 from ..blocks.checks import choice, integer, mapping, real, sequence
-from ._replay import parameterisation, replay_function
+from ._replay import Problem, parameterisation, replay_function
 from .model import as_damper_model
 from .rig import check_test_data
 
 __all__ = ["FitResult", "fit_damper"]
 
 _CONDITIONS = ("waveform", "amplitude", "frequency")
+
+#: Samples per test of the first fit on the tests' beginnings (see :func:`fit_damper`).
+PRESOLVE_SAMPLES = 500
+#: Largest number of residual evaluations of that first fit (it only brings the start
+#: near the optimum: its slow last iterations are left to the full data).
+PRESOLVE_NFEV = 20
 
 
 def _batch(data, warmup):
@@ -69,7 +75,9 @@ class FitResult:
         Covariance of the fitted parameters, ``s^2 (J^T J)^+`` with ``J`` the
         Jacobian of the weighted residuals and ``s^2`` their variance.
     starts : pandas.DataFrame
-        One row per start: ``cost``, ``nfev``, ``njev``, ``status``.
+        One row per start: ``cost``, ``nfev``, ``njev``, ``status`` of the
+        full fit, ``presolve_nfev``, ``presolve_njev`` of the first fit on the
+        tests' beginnings (0 where there was none).
     cost : float
         Half the sum of squared weighted residuals of the best start.
     seconds : float
@@ -194,7 +202,9 @@ def fit_damper(model, data, *, fit=None, bounds=None, starts=3, weights=None,
     fit : sequence of str, optional
         Names of the parameters to fit; default all but those a model fixes
         (Spencer: ``A``, redundant with the scale of ``z``, and ``n``,
-        ``u_max``). The others keep the model's values.
+        ``u_max``), and but the coil filter's bandwidth (Spencer's ``eta``)
+        where the current of every test is constant (it acts only through
+        a change of the current). The others keep the model's values.
     bounds : dict, optional
         ``{name: (low, high)}``; default ``[0, inf)`` for the parameters that
         must not be negative, unbounded otherwise.
@@ -203,6 +213,11 @@ def fit_damper(model, data, *, fit=None, bounds=None, starts=3, weights=None,
         (each value times a log-uniform factor in [1/2, 2], seeded, kept
         within the bounds); or the starts themselves, ``{name: value}`` (a
         free parameter not named takes the model's value). The best fit wins.
+        Where the longest test holds more than twice
+        ``max(PRESOLVE_SAMPLES, shortest test)`` samples, each start is first
+        fitted (at most ``PRESOLVE_NFEV`` evaluations) to the tests' first
+        that many samples (a shorter simulation, so cheaper iterations), and
+        the full fit starts from there.
     weights : dict or array_like, optional
         Extra weight per test ``{test: weight}`` or per sample (one per row
         of ``data``), >= 0. Each residual is divided by its test's force RMS
@@ -216,14 +231,16 @@ def fit_damper(model, data, *, fit=None, bounds=None, starts=3, weights=None,
     pre_yield : float, optional
         Velocity fraction of the pre-yield error, in (0, 1); default 0.1.
     substeps : int, optional
-        Rosenbrock steps per sample interval; default enough for steps of at
-        most 0.125 ms for Spencer's model (8 at 1 kHz: forces within about
-        1e-3 of the rig's), 0.25 ms for Choi's (a quarter of its branch
-        filter's time constant), one for the tanh model (its state is the
-        measured displacement).
+        Rosenbrock (ROS3) steps per sample interval; default enough for steps
+        of at most 0.25 ms for Spencer's model (4 at 1 kHz: forces within
+        about 1e-4 of their RMS of the rig's LSODA) and Choi's (a quarter of
+        its branch filter's time constant), one for the tanh model (its state
+        is the measured displacement).
     jacobian : {"jax", "2-point", "3-point"}, optional
-        ``"jax"`` (default): exact, from ``jax.jacfwd``; the others are
-        scipy's finite differences of the same simulation (for comparison).
+        ``"jax"`` (default): the exact Jacobian of the simulation, from
+        ``jax.jacfwd``; the others are scipy's finite differences of the
+        same simulation (for comparison). The covariance uses the Jacobian
+        of the last iteration.
     seed : int, optional
         Seed of the random starts.
     max_nfev : int, optional
@@ -255,7 +272,7 @@ def fit_damper(model, data, *, fit=None, bounds=None, starts=3, weights=None,
     """
     import jax
     import pandas as pd
-    from scipy import optimize, stats
+    from scipy import stats
 
     t_start = time.perf_counter()
     if isinstance(model, type):
@@ -266,7 +283,11 @@ def fit_damper(model, data, *, fit=None, bounds=None, starts=3, weights=None,
     if validation is not None:
         validation = check_test_data(validation, "validation")
     values = par.values()
-    free = tuple(par.default_fit if fit is None else sequence(fit, "fit"))
+    if fit is None:
+        steady = bool((data.groupby("test")["current"].nunique() == 1).all())
+        free = tuple(n for n in par.default_fit if not (steady and n in par.transient))
+    else:
+        free = tuple(sequence(fit, "fit"))
     for name in free:
         if name not in values:
             raise ValueError(f"fit: {type(model).__name__} has no parameter {name!r}; its "
@@ -321,27 +342,28 @@ def fit_damper(model, data, *, fit=None, bounds=None, starts=3, weights=None,
     with jax.enable_x64(True):
         import jax.numpy as jnp
 
-        forces = replay_function(par, values, free, scales, batch, substeps)
-        measured, weight = jnp.asarray(batch["force"].ravel()[index]), jnp.asarray(
-            w.ravel()[index])
-
-        def residual(theta):
-            return (forces(theta).ravel()[index] - measured) * weight
-
-        fun = jax.jit(residual)
-        jac_fun = jax.jit(jax.jacfwd(residual))
-        runs = []
-        for start in start_list:
-            theta0 = np.array([start[n] for n in free]) / scales
-            result = optimize.least_squares(
-                lambda th: np.asarray(fun(jnp.asarray(th))), theta0,
-                jac=(lambda th: np.asarray(jac_fun(jnp.asarray(th)))) if jacobian == "jax"
-                else jacobian, bounds=(lows / scales, highs / scales), method="trf",
-                x_scale=1.0, max_nfev=max_nfev, xtol=1e-10, ftol=1e-10, gtol=1e-10)
-            runs.append((result, start))
-        best, best_start = min(runs, key=lambda r: r[0].cost)
+        solve = Problem(par, values, free, scales, (lows / scales, highs / scales),
+                         substeps, jacobian, max_nfev)
+        short = int(min(batch["lengths"]))
+        presolve = max(short, PRESOLVE_SAMPLES)
+        if max(batch["lengths"]) > 2 * presolve:
+            # a first fit on every test's first samples (a shorter scan, cheaper by the
+            # ratio of lengths), then the full data from its result: few full iterations
+            cut = {k: v[:, :presolve] for k, v in batch.items()
+                   if isinstance(v, np.ndarray)}
+            first = solve.problem(cut, mask[:, :presolve], w[:, :presolve])
+            presolved = [solve.run(first, start, tol=1e-5, max_nfev=PRESOLVE_NFEV)
+                         for start in start_list]
+        else:
+            presolved = [None] * len(start_list)
+        problem = solve.problem(batch, mask, w)
+        runs = [(solve.run(problem, start if pre is None else
+                           dict(zip(free, map(float, pre.x * scales)))), start, pre)
+                for start, pre in zip(start_list, presolved)]
+        best, best_start, _ = min(runs, key=lambda r: r[0].cost)
+        forces = problem["forces"]
         theta = best.x
-        jac = np.asarray(jac_fun(jnp.asarray(theta)))
+        jac = best.jac            # at best.x: the exact one, or finite differences
         fitted_forces = np.asarray(forces(jnp.asarray(theta)))
         fitted = {**values, **{n: float(theta[k] * scales[k]) for k, n in enumerate(free)}}
         val_forces = val_batch = None
@@ -374,7 +396,10 @@ def fit_damper(model, data, *, fit=None, bounds=None, starts=3, weights=None,
         model=par.build({n: fitted[n] for n in values}, data), parameters=table,
         errors=errors, covariance=pd.DataFrame(cov, index=list(free), columns=list(free)),
         starts=pd.DataFrame([{"cost": r.cost, "nfev": r.nfev, "njev": r.njev,
-                              "status": r.status} for r, _ in runs]),
+                              "status": r.status,
+                              "presolve_nfev": 0 if pre is None else pre.nfev,
+                              "presolve_njev": 0 if pre is None else pre.njev}
+                             for r, _, pre in runs]),
         cost=float(best.cost), seconds=time.perf_counter() - t_start, forces=fit_forces,
         validation_forces=more_forces,
         data=data, validation=validation, success=bool(best.success), message=best.message)
