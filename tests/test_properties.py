@@ -225,6 +225,8 @@ _TEMPLATE_KWARGS = {"transmissibility": {"omega": np.array([1.0, 2.0])},
                     "simulate": {"engine": "numpy"}, "simulate_batch": {"engine": "numpy"},
                     "metric_gradient": {"params": {"plant_m_s": 350.0}},
                     "study": {"roads": [{"kind": "paper_step"}]},
+                    "test_rig": {"amplitudes": [0.01], "frequencies": [2.0], "currents": [1.0],
+                                 "cycles": 1, "sample_rate": 200.0},
                     "make_block": {"inputs": ["u"], "outputs": ["y"], "name": "mine",
                                    "params": {"c": 1.0}}}
 
@@ -298,7 +300,7 @@ def _templates():
         "block_name": ("plant", "block"), "at_most": (1.0, 10.0, "speed"),
         "sequence": ([1.0], "sensors"), "mapping": ({"a": 1.0}, "params"),
         "file_path": ("out.csv", "output"), "flag": (True, "active"),
-        "RoadKind": (m.step, False, False),
+        "RoadKind": (m.step, False, False), "test_rig": (m.damper.TanhDamper(),),
     }
 
 
