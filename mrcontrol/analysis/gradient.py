@@ -76,11 +76,14 @@ class TracedResponse:
         for name, value in self.outputs.items():
             if isinstance(value, (list, tuple, np.ndarray, float, int)):
                 real_array(value, f"outputs[{name!r}]")
-        if isinstance(self.scenario, (bool, float, str, bytes)):
-            raise TypeError(f"scenario must be the index of the scenario (an integer >= 0), "
-                            f"got {self.scenario!r}")
-        if isinstance(self.scenario, int) and self.scenario < 0:
-            raise ValueError(f"scenario must be >= 0, got {self.scenario!r}")
+        scenario = self.scenario
+        integral = isinstance(scenario, np.ndarray) and np.issubdtype(scenario.dtype, np.integer)
+        if isinstance(scenario, (bool, float, str, bytes, list, tuple, dict, set)) or (
+                isinstance(scenario, np.ndarray) and not integral):
+            raise TypeError(f"scenario must be the index of the scenario (an integer >= 0 or "
+                            f"an integer array), got {type(scenario).__name__}")
+        if (isinstance(scenario, int) or integral) and np.any(np.asarray(scenario) < 0):
+            raise ValueError(f"scenario must be >= 0, got {scenario!r}")
 
 
 _CACHE = {}
