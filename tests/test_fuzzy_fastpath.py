@@ -355,3 +355,71 @@ def test_evaluate_array_keeps_the_small_coefficients_of_a_narrow_term():
     exact = _general(fis, x)
     assert exact[0] == pytest.approx(1e-4, rel=1e-9)          # only the narrow term
     np.testing.assert_allclose(fis.evaluate_array(x, xp=np), exact, rtol=1e-9, atol=1e-12)
+
+
+# ------------------------------------------------- derivative-friendly min/max (jax)
+@pytest.mark.parametrize("make", [paper_fuzzy_system, _shoulder_system, _or_not_gauss_system])
+def test_jax_values_unchanged_by_the_one_select_min_max(make, monkeypatch):
+    # jaxops only changes derivatives: the values, jitted and through jax.jvp, are the
+    # bit-for-bit values of JAX's own minimum/maximum/clip
+    jax = pytest.importorskip("jax")
+    from mrcontrol.fuzzy import arrayeval, jaxops
+
+    fis = make()
+    pts = _edge_points(fis, n_random=500, seed=7)
+    with jax.enable_x64(True):
+        xs = [jax.numpy.asarray(p) for p in pts]
+        ones = tuple(jax.numpy.ones_like(x) for x in xs)
+
+        def run():
+            jitted = jax.jit(lambda *a: fis.evaluate_array(*a))(*xs)
+            eager = fis.evaluate_array(*xs)
+            jvp = jax.jvp(lambda *b: fis.evaluate_array(*b), tuple(xs), ones)   # eager
+            return [np.asarray(v) for v in (jitted, eager, *jvp)]
+
+        assert isinstance(jaxops.derivative_friendly(jax.numpy), jaxops._JaxOps)
+        new = run()
+        monkeypatch.setattr(arrayeval, "derivative_friendly", lambda xp: xp)
+        old = run()
+    for a, b in zip(new[:3], old[:3]):          # jitted, eager, primal of the jvp
+        np.testing.assert_array_equal(a, b)
+    new_t, old_t = new[3], old[3]
+    # the tangents differ only at ties (kinks: JAX splits them evenly, jaxops takes
+    # one side); at random points they agree to rounding
+    n = 500
+    np.testing.assert_allclose(new_t[:n], old_t[:n], rtol=1e-12, atol=1e-12)
+    assert np.isfinite(new_t[:n]).all() and np.abs(new_t[:n]).max() > 0
+    assert jaxops.derivative_friendly(np) is np
+
+
+def test_jax_gradient_through_the_fuzzy_controller_matches_central_differences():
+    # d F_desired / d (vs_scale, vrel_scale, force_scale) of the controller block's
+    # output function under jax.jacfwd (metric_gradient's default mode; jax.grad is
+    # tested above) against central differences of its numpy path. The output is
+    # piecewise polynomial and the points random (no kink within the step); with the
+    # relative step 1e-6, truncation is ~1e-12 and rounding ~1e-10 of each column's scale
+    jax = pytest.importorskip("jax")
+    from mrcontrol import fuzzy_controller
+
+    ctrl = fuzzy_controller()
+    keys = list(ctrl.params)
+    theta = np.array([0.5, 1.0, 1500.0])
+    rng = np.random.default_rng(11)
+    u = rng.uniform(-0.7, 0.7, (2, 60))
+    with jax.enable_x64(True):
+        def force(t):
+            return ctrl.outfcn(0.0, None, jax.numpy.asarray(u), dict(zip(keys, t)))[0]
+
+        fwd = np.asarray(jax.jit(jax.jacfwd(force))(theta))
+    fd = np.empty_like(fwd)
+    for i in range(3):
+        h = 1e-6 * theta[i]
+        up, dn = theta.copy(), theta.copy()
+        up[i] += h
+        dn[i] -= h
+        fd[:, i] = (ctrl.outfcn(0.0, None, u, dict(zip(keys, up)))[0]
+                    - ctrl.outfcn(0.0, None, u, dict(zip(keys, dn)))[0]) / (2 * h)
+    for i in range(3):
+        scale = np.abs(fd[:, i]).max()
+        assert scale > 0
+        np.testing.assert_allclose(fwd[:, i], fd[:, i], rtol=0, atol=1e-8 * scale)

@@ -20,13 +20,16 @@ under ``jax.jit`` the whole evaluation is one fused elementwise kernel (no
 gather, no intermediate matrices), about 30 ns per point on one CPU core for
 the paper's controller.  Nothing is written in place and nothing branches on
 values, so it runs inside ``lax.scan`` and differentiates with ``jax.grad``
-(piecewise polynomial).  NaN inputs give NaN outputs.
+(piecewise polynomial).  Under JAX, ``minimum``, ``maximum`` and ``clip``
+come from :func:`~mrcontrol.fuzzy.jaxops.derivative_friendly`: the same
+values, with a one-select derivative each.  NaN inputs give NaN outputs.
 """
 
 import numpy as np
 from array_api_compat import array_namespace
 
 from .compiled import centroid_table
+from .jaxops import derivative_friendly
 from .membership import MembershipFunction
 
 __all__ = ["ArrayEvaluator"]
@@ -90,8 +93,8 @@ class ArrayEvaluator:
         if len(inputs) != len(self.inputs):
             raise TypeError(f"system {self.name!r} takes {len(self.inputs)} inputs "
                             f"{[v.name for v in self.inputs]}, got {len(inputs)}")
-        if xp is None:
-            xp = _namespace(inputs)
+        # JAX: the same values, min/max/clip with one-select derivatives (.jaxops)
+        xp = derivative_friendly(_namespace(inputs) if xp is None else xp)
         xs = [xp.asarray(x) for x in inputs]
         xs = [x if xp.isdtype(x.dtype, "real floating") else xp.astype(x, xp.float64)
               for x in xs]
