@@ -291,3 +291,13 @@ def test_gap_roads_refuses_bad_input_by_name(options, error, argument):
 def test_gap_roads_names_each_class_and_speed():
     roads = mrcontrol.studies.gap_roads(1.0, classes=["B"], speeds=[10.0, 20.0])
     assert list(roads) == ["step", "bump", "ISO B 10 m/s", "ISO B 20 m/s"]
+
+
+def test_a_passive_limit_of_zero_is_refused_before_optimising():
+    # the step comes after the duration: the passive car's travel is 0, no limit at all
+    late = mrcontrol.step(0.05, 0.5)
+    with pytest.raises(ValueError, match=r"constraints\['suspension_travel'\].*positive limit"):
+        active_bound(late, 0.2, constraints={"suspension_travel": "passive"})
+    with pytest.raises(ValueError, match=r"constraints\['suspension_travel'\].*positive limit"):
+        mrcontrol.optimal_current(mrcontrol.mr_quarter_car(), late, 0.2, sample_time=0.01,
+                                  constraints={"suspension_travel": "passive"})

@@ -7,6 +7,12 @@ semi-active damper can produce, whatever its controller, is one such force,
 so the least value of a metric over all actuator forces, under the same
 constraints, is a lower bound for every semi-active controller.
 
+The force is held over each sample period and the metric taken at the
+samples, so strictly the bound is over held forces: a semi-active force
+varies within a period too, and the bound holds for it to the accuracy of
+that discretisation (at the default ``dt`` of 1 ms, far below the gaps
+between controllers).
+
 On the linear plant (:func:`mrcontrol.passive_statespace`, ``F_MR`` as an
 input) the response is the passive car's response to the road plus a
 linear function of the force. With the force held over each sample period
@@ -347,6 +353,11 @@ def active_bound(road, duration, *, car=None, metric="a_w", sample_time=1e-3,
     system = _augmented(a_p, b_p, c_p, terms)
     limits = [t.passive if constraints[k] == "passive" else constraints[k] ** 2
               for k, t in zip(constraints, terms[1:])]
+    for key, limit in zip(constraints, limits):
+        if not limit > 0:
+            raise ValueError(f"constraints[{key!r}]: the passive car's value on this road is 0 "
+                             "(the road does not excite it within the duration); give a "
+                             "positive limit or a longer duration")
     norm = terms[0].passive if terms[0].passive > 0 else 1.0
 
     def dual(mu):

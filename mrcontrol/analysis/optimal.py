@@ -384,6 +384,11 @@ def optimal_current(system, road, duration, *, metric="a_w", sample_time=1e-3,
                for t in terms]
     limits = np.array([passive[k + 1] if v == "passive" else v
                        for k, v in enumerate(constraints.values())], dtype=float)
+    for key, limit in zip(constraints, limits):
+        if not limit > 0:
+            raise ValueError(f"constraints[{key!r}]: the passive car's value on this road is "
+                             f"{limit!r} (the road does not excite it within the duration); "
+                             "give a positive limit or a longer duration")
     loops = {}
     if default_starts:
         loops = {"skyhook": skyhook(), "fuzzy": fuzzy_controller()}
@@ -451,6 +456,8 @@ def _result(system, road, duration, dt, step, solver, sample_time, theta, start,
                 signal = objective_metric(key, dt, 2, car=car)
                 limits_bound[key] = float(signal(np.asarray(
                     response.outputs[labels.index(signal.signal)])))
+        # a level of 0 cannot be a limit; leaving it out only lowers the bound
+        limits_bound = {k: c for k, c in limits_bound.items() if c > 0}
         bound = active_bound(road, duration, car=car, metric=terms[0].name, sample_time=dt,
                              constraints=limits_bound)
     columns = ["start", "iteration", "objective", "metric", "seconds"]

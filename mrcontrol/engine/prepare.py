@@ -96,8 +96,8 @@ def choose_solver(solver, engine, graph=None):
     :class:`~mrcontrol.engine.solvers.ButcherTableau`, or ``None`` for
     ``mrcontrol.config.defaults["engine.solver"]`` (``STIFF_SOLVER`` where
     the ``graph`` has stiff states). The python-control engine integrates
-    with :func:`scipy.integrate.solve_ivp` and refuses any other scheme than
-    the default. An explicit scheme chosen for a graph with stiff states
+    with :func:`scipy.integrate.solve_ivp` and refuses any explicit
+    ``solver``. An explicit scheme chosen for a graph with stiff states
     warns: it runs at the declared step, where it is stable or not, but not
     accurate.
     """

@@ -10,7 +10,9 @@ improvement::
     share = (passive - controller) / (passive - optimum)
 
 1 is the optimum, 0 the passive car, a negative share is worse than
-passive.
+passive. A share above 1 can happen: a start is a controller's current
+averaged over each hold period and replayed in open loop, which can do
+worse than the controller in closed loop.
 """
 
 from __future__ import annotations

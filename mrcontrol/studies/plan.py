@@ -192,7 +192,9 @@ def study_chunks(spec, chunk_size, target=TARGET_CHUNKS):
             length = min(chunk_size, group.size, 1 << (int(ideal).bit_length() - 1))
             bounds = list(range(0, group.size, length)) + [group.size]
         else:
-            pieces = max(math.ceil(group.size / chunk_size), round(group.size / ideal), 1)
+            # no piece of fewer than _MIN_PADDED scenarios unless chunk_size forces it
+            pieces = max(math.ceil(group.size / chunk_size),
+                         min(round(group.size / ideal), group.size // _MIN_PADDED), 1)
             bounds = [k * group.size // pieces for k in range(pieces + 1)]
         for start, stop in zip(bounds[:-1], bounds[1:]):
             padded = min(chunk_size, max(_MIN_PADDED, 1 << (stop - start - 1).bit_length()))
