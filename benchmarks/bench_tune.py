@@ -1,4 +1,4 @@
-"""Tuning by differential evolution against L-BFGS-B with autodiff gradients, in one run.
+"""Tuning by differential evolution against SLSQP with autodiff gradients, in one run.
 
 On the paper's car and step (``mrcontrol.paper.tune_for_paper``'s setup: paper damper,
 4 s at its 0.5 ms step, comfort objective with travel and tyre load held to the

@@ -87,6 +87,7 @@ class TracedResponse:
 
 
 _CACHE = {}
+_ROWS = {}                  # the output rows a callable metric reads
 _CACHE_SIZE = 16            # compiled gradients kept, the oldest dropped first
 
 #: Differentiation modes of :func:`metric_gradient`.
@@ -162,7 +163,14 @@ def _read_rows(metric, labels, samples):
 def _metric_function(metric, labels, samples):
     """Output rows, the traced function and a cache key of ``metric`` (private)."""
     if callable(metric):
-        return _read_rows(metric, labels, samples), metric, ("callable", metric)
+        # probed once per metric and layout: an optimiser calls with the same metric
+        key = (metric, tuple(labels), samples)
+        rows = _ROWS.get(key)
+        if rows is None:
+            if len(_ROWS) >= _CACHE_SIZE:
+                del _ROWS[next(iter(_ROWS))]
+            rows = _ROWS[key] = _read_rows(metric, labels, samples)
+        return rows, metric, ("callable", metric)
     if not isinstance(metric, str):
         raise TypeError("metric must be a traceable metric name of the registry "
                         f"({', '.join(traceable_metrics())}) or a callable of the "
@@ -262,7 +270,10 @@ def _compiled(spec, labels, rows, function, metric_key, names, mode, size):
             tangents = {k: jnp.repeat(jnp.eye(count)[i], size) for i, k in enumerate(names)}
 
             def simulate(values):
-                return run(jnp.tile(x0, (1, count)), {**merged, **values}, *tiled)[0]
+                # (x0 made to depend on theta: its tangent is nonzero from the start,
+                # so each scan of the simulation is traced once, see _jax_scheme)
+                start = jnp.tile(x0, (1, count)) + 0.0 * values[names[0]]
+                return run(start, {**merged, **values}, *tiled)[0]
 
             ys, dys = jax.jvp(simulate, (columns,), (tangents,))
             primal = ys[:, :, :size]

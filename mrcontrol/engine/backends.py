@@ -206,7 +206,10 @@ def _jax_scheme(solver, derivative, rows, stack, split, one_trace=False):
                 k = split(k)
                 return (tree_map(lambda a, q: a + coef_b[s] * q, acc, k), k), y
 
-            zero = tree_map(jnp.zeros_like, x)
+            # zeros that depend on x: under forward-mode differentiation their
+            # tangents are then nonzero from the start, so JAX's scan traces the
+            # stage loop once instead of twice (finding which tangents are nonzero)
+            zero = tree_map(lambda q: 0.0 * q, x)
             (acc, _), ys = jax.lax.scan(body, (zero, zero), jnp.arange(count))
             return tree_map(lambda a, q: a + h * q, x, acc), ys[0]
 

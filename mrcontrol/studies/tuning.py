@@ -16,7 +16,7 @@ gets worse than the passive car's is penalised. By default the weight is on
     one batched simulation (:func:`mrcontrol.simulate_batch`), one scenario
     per candidate: global, derivative-free.
 ``"gradient"``
-    :func:`scipy.optimize.minimize` (L-BFGS-B, within the bounds) with the
+    :func:`scipy.optimize.minimize` (SLSQP, within the bounds) with the
     exact gradient of ``J`` from :func:`mrcontrol.metric_gradient`
     (forward-mode autodiff through the JAX simulation, one tangent per
     parameter): local, each iteration about two simulations per parameter;
@@ -56,9 +56,12 @@ DEFAULT_WEIGHTS = {"rms:a_p": 1.0}
 #: Metrics held to the passive car's by default.
 _CONSTRAINED = ("rms:suspension_travel", "rms:tyre_force")
 
-# L-BFGS-B stops when an iteration lowers the objective by less than this,
-# relative (differential evolution stops on a population spread of 1e-3).
-_FTOL = 1e-6
+# The gradient method stops when an iteration changes the objective (a sum of
+# ratios to the passive car, of order 1) by less than this: about its own
+# discretisation error at the paper's 0.5 ms step (halving the step moves the
+# tuned fuzzy design's objective by 1.3e-4), so smaller gains are not real.
+# Differential evolution stops on a population spread of 1e-3.
+_FTOL = 1e-4
 
 
 def _metrics(weights, constrained):
@@ -220,7 +223,10 @@ def _gradient_search(loop, keys, scenarios, duration, baseline, objective, step,
                                       return_value=True)
         return value, np.array([grad[keys[s][0]] * spans[s] for s in keys])
 
-    return scipy.optimize.minimize(fun, np.full(len(keys), 0.5), jac=True, method="L-BFGS-B",
+    # SLSQP's quasi-Newton steps suit a few bounded parameters: on the paper's
+    # fuzzy scales it needs about 11 gradients where L-BFGS-B needs 16 to 40,
+    # its line searches running into the box (benchmarks/bench_tune.py).
+    return scipy.optimize.minimize(fun, np.full(len(keys), 0.5), jac=True, method="SLSQP",
                                    bounds=[(0.0, 1.0)] * len(keys),
                                    options={"maxiter": maxiter, "ftol": _FTOL},
                                    callback=callback)
@@ -288,7 +294,7 @@ def tune(controller, bounds, road, duration, *, weights=None,
         Plant parameters of the loop (``params`` of
         :func:`mrcontrol.closed_loop`).
     method : {"differential_evolution", "gradient"}, optional
-        Global evolution on batched simulations (default), or L-BFGS-B with
+        Global evolution on batched simulations (default), or SLSQP with
         autodiff gradients (needs JAX; starts at the middle of the bounds).
     maxiter, popsize, seed : int, optional
         Iterations (both methods), population size and random seed
