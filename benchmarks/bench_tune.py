@@ -7,7 +7,10 @@ it tunes the continuous skyhook gain and the paper-structure fuzzy scales with
 both methods and prints time, the parameters found and the objective. A last
 pair of rows tunes the fuzzy scales robustly: the mean objective over ISO 8608
 class C roads at 20 m/s (4 s, 1 ms step), each with its own draw of the body
-mass. It takes a few minutes.
+mass. Every row starts with JAX's compilation caches cleared
+(``jax.clear_caches()``), so each pays for all it compiles (the passive
+baseline, the simulations or the gradient, the final evaluation) and none
+profits from a row before it. It takes a few minutes.
 
     python benchmarks/bench_tune.py
     python benchmarks/bench_tune.py --roads 16   # more roads in the robust rows (8)
@@ -19,6 +22,7 @@ from __future__ import annotations
 import argparse
 import time
 
+import jax
 import numpy as np
 from doc_tables import add_write_option, command, rst_table, write
 
@@ -47,6 +51,7 @@ def main(argv=None):
         for method, options in (("differential_evolution",
                                  {"maxiter": 8 if len(bounds) == 1 else 10, "popsize": 6}),
                                 ("gradient", {"maxiter": 30})):
+            jax.clear_caches()
             start = time.perf_counter()
             result = mrcontrol.tune(factory(), bounds, duration=mrcontrol.paper.PAPER_DURATION,
                                     damper=mrcontrol.paper.paper_damper(),

@@ -104,6 +104,33 @@ def test_bad_arguments_are_refused_before_compiling(loop):
             mrcontrol.metric_gradient(loop, STEP, DURATION, params=POINT, return_value=flag)
 
 
+def test_auxiliary_values_are_averaged_like_the_metric(loop):
+    def metric(response):
+        a_p, travel = (mrcontrol.metrics.get_metric(f"rms:{k}").traced(response.outputs)
+                       for k in ("a_p", "suspension_travel"))
+        return a_p, {"travel": travel, "twice": 2.0 * a_p}
+
+    value, gradient, aux = mrcontrol.metric_gradient(
+        loop, ROADS, DURATION, metric=metric, params=POINT, return_value=True, has_aux=True)
+    plain = mrcontrol.metric_gradient(loop, ROADS, DURATION, metric="rms:a_p", params=POINT,
+                                      return_value=True)
+    assert value == pytest.approx(plain[0], rel=1e-12)
+    assert gradient == pytest.approx(plain[1], rel=1e-12)
+    batch = simulate_batch(loop, ROADS, DURATION,
+                           params={k: np.full(len(ROADS), v) for k, v in POINT.items()})
+    assert aux["travel"] == pytest.approx(np.mean(rms(batch, "suspension_travel")), rel=1e-10)
+    assert aux["twice"] == pytest.approx(2.0 * value, rel=1e-12)
+    reverse = mrcontrol.metric_gradient(loop, ROADS, DURATION, metric=metric, params=POINT,
+                                        mode="reverse", has_aux=True)
+    assert reverse[0] == pytest.approx(gradient, rel=1e-9)
+    assert reverse[1] == pytest.approx(aux, rel=1e-12)
+    with pytest.raises(ValueError, match="has_aux: a metric given by name"):
+        mrcontrol.metric_gradient(loop, STEP, DURATION, params=POINT, has_aux=True)
+    with pytest.raises(TypeError, match="has_aux must be True or False"):
+        mrcontrol.metric_gradient(loop, STEP, DURATION, metric=metric, params=POINT,
+                                  has_aux="yes")
+
+
 @pytest.mark.slow
 def test_robust_tuning_by_gradient_is_no_worse_than_evolution():
     pytest.importorskip("jax")
@@ -121,6 +148,7 @@ def test_robust_tuning_by_gradient_is_no_worse_than_evolution():
                                params={**draws, "controller_c_sky": np.full(3, found.parameters[
                                    "c_sky"])}), "a_p")
     assert found.objective == pytest.approx(np.mean(tuned / passive), rel=1e-9)
+    assert found.ratios["rms:a_p"] == pytest.approx(found.objective, rel=1e-12)
     assert found.objective <= evolved.objective + 1e-6
 
 

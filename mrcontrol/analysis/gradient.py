@@ -229,15 +229,15 @@ def _tile(value, copies, shared=1):
     return jnp.tile(value, (1,) * (jnp.ndim(value) - 1) + (copies,))
 
 
-def _compiled(spec, labels, rows, function, metric_key, names, mode, size):
-    """The jitted ``(total, gradient)`` of one chunk of ``size`` scenarios (private)."""
+def _compiled(spec, labels, rows, function, metric_key, names, mode, size, has_aux):
+    """The jitted ``(total, gradient, aux totals)`` of one chunk of ``size`` scenarios."""
     import jax
     import jax.numpy as jnp
 
     count = len(names)
     columns = count * size if mode == "forward" else size
     layout = "rows" if columns >= ROWS_FROM and spec["graph"].nstates else "stacked"
-    key = (spec["graph"].key, rows, metric_key, names, spec["solver"], mode, size)
+    key = (spec["graph"].key, rows, metric_key, names, spec["solver"], mode, size, has_aux)
     compiled = _CACHE.get(key)
     if compiled is not None:
         return compiled
@@ -245,12 +245,15 @@ def _compiled(spec, labels, rows, function, metric_key, names, mode, size):
                        checkpoint=mode == "reverse", one_trace=True)
 
     def total(time, ys, weights, index):
-        # the weighted sum of the metric over the scenarios (columns of ys)
+        # the weighted sums over the scenarios (columns of ys) of the metric and of
+        # its auxiliary values
         def one(y, scenario):
             outputs = {labels[r]: y[:, i] for i, r in enumerate(rows)}
-            return function(TracedResponse(time, outputs, scenario))
+            value = function(TracedResponse(time, outputs, scenario))
+            return value if has_aux else (value, {})
 
-        return jnp.sum(weights * jax.vmap(one, in_axes=(2, 0))(ys, index))
+        value, aux = jax.vmap(one, in_axes=(2, 0))(ys, index)
+        return jnp.sum(weights * value), {k: jnp.sum(weights * v) for k, v in aux.items()}
 
     if mode == "reverse":
         def objective(theta, weights, index, x0, base, *arrays):
@@ -259,7 +262,13 @@ def _compiled(spec, labels, rows, function, metric_key, names, mode, size):
             ys, _ = run(x0, merged, *arrays)
             return total(arrays[0], ys, weights, index)
 
-        compiled = jax.jit(jax.value_and_grad(objective))
+        value_and_grad = jax.value_and_grad(objective, has_aux=True)
+
+        def reverse(*args):
+            (value, aux), grad = value_and_grad(*args)
+            return value, grad, aux
+
+        compiled = jax.jit(reverse)
     else:
         def compiled_forward(theta, weights, index, x0, base, *arrays):
             # one column block per parameter, each with the tangent of that parameter
@@ -277,11 +286,11 @@ def _compiled(spec, labels, rows, function, metric_key, names, mode, size):
 
             ys, dys = jax.jvp(simulate, (columns,), (tangents,))
             primal = ys[:, :, :size]
-            value = total(time, primal, weights, index)
-            grad = {k: jax.jvp(lambda y: total(time, y, weights, index), (primal,),
+            value, aux = total(time, primal, weights, index)
+            grad = {k: jax.jvp(lambda y: total(time, y, weights, index)[0], (primal,),
                                (dys[:, :, i * size:(i + 1) * size],))[1]
                     for i, k in enumerate(names)}
-            return value, grad
+            return value, grad, aux
 
         compiled = jax.jit(compiled_forward)
     if len(_CACHE) >= _CACHE_SIZE:            # (each tune call brings a metric of its own)
@@ -292,7 +301,7 @@ def _compiled(spec, labels, rows, function, metric_key, names, mode, size):
 
 def metric_gradient(system, road, duration, *, metric="rms:a_p", params, dt=1e-3,
                     step=None, inputs=None, x0=None, road_input="x_r", return_value=False,
-                    solver=None, draws=None, mode=None):
+                    solver=None, draws=None, mode=None, has_aux=False):
     """Derivatives of a simulated metric with respect to block parameters.
 
     On one road the metric of that simulation; on a list of roads, or with
@@ -342,12 +351,19 @@ def metric_gradient(system, road, duration, *, metric="rms:a_p", params, dt=1e-3
         forward simulations; the memory is one state per output sample and
         scenario). ``None`` (default): forward up to
         :data:`FORWARD_PARAMETERS` parameters, reverse beyond.
+    has_aux : bool, optional
+        The callable ``metric`` returns ``(value, aux)``, ``aux`` a dict of
+        scalars computed along (not differentiated), as ``has_aux`` of
+        :func:`jax.value_and_grad`; they are averaged over the scenarios as
+        the value is, and returned last. ``True`` or ``False``.
 
     Returns
     -------
     dict
         ``{key: d metric / d parameter}`` as floats; with ``return_value``,
-        ``(value, gradient)``.
+        ``(value, gradient)``; with ``has_aux``, the averaged ``aux`` as a
+        dict of floats is appended: ``(gradient, aux)`` or
+        ``(value, gradient, aux)``.
 
     Raises
     ------
@@ -355,11 +371,16 @@ def metric_gradient(system, road, duration, *, metric="rms:a_p", params, dt=1e-3
         If JAX is not installed, a block cannot run on JAX, a key is unknown,
         a value is out of range or not a scalar, a key is both differentiated
         and drawn, the mode is unknown, or the metric is unknown or not
-        traceable (the message lists the traceable ones).
+        traceable (the message lists the traceable ones), or ``has_aux`` is
+        set for a metric given by name.
     """
     import jax
 
     return_value = flag(return_value, "return_value")
+    has_aux = flag(has_aux, "has_aux")
+    if has_aux and not callable(metric):
+        raise ValueError(f"has_aux: a metric given by name ({metric!r}) has no auxiliary "
+                         "values; pass a callable returning (value, aux)")
     names, draws = _checked(params, draws, mode)
     spec = prepare(system, road, duration, params={**params, **draws}, inputs=inputs, x0=x0,
                    road_input=road_input, dt=dt, step=step, engine="jax", solver=solver)
@@ -369,24 +390,30 @@ def metric_gradient(system, road, duration, *, metric="rms:a_p", params, dt=1e-3
     n = spec["n"]
     if mode is None:
         mode = "forward" if len(names) <= FORWARD_PARAMETERS else "reverse"
-    value, gradient = 0.0, dict.fromkeys(names, 0.0)
+    value, gradient, aux = 0.0, dict.fromkeys(names, 0.0), {}
     with jax.enable_x64(True):
         jobs = []
         for start, stop, problem in problems(spec):
             size = problem.size
-            compiled = _compiled(spec, labels, rows, function, metric_key, names, mode, size)
+            compiled = _compiled(spec, labels, rows, function, metric_key, names, mode, size,
+                                 has_aux)
             weights = jax.numpy.asarray(np.arange(size) < stop - start, dtype=float)
             index = jax.numpy.asarray(np.minimum(start + np.arange(size), stop - 1))
             theta = {k: jax.numpy.asarray(float(spec["params"][k])) for k in names}
             jobs.append((compiled, theta, (weights, index), jax_arguments(problem)))
-        for total, grad in _run_chunks(jobs):
+        for total, grad, extra in _run_chunks(jobs):
             value += float(total)
             for k in names:
                 gradient[k] += float(grad[k])
+            for k, v in extra.items():
+                aux[k] = aux.get(k, 0.0) + float(v)
     value /= n
     gradient = {k: v / n for k, v in gradient.items()}
+    aux = {k: v / n for k, v in aux.items()}
     if not (np.isfinite(value) and all(np.isfinite(v) for v in gradient.values())):
         raise ValueError(f"the metric or its gradient is not finite at {params!r}")
+    if has_aux:
+        return (value, gradient, aux) if return_value else (gradient, aux)
     return (value, gradient) if return_value else gradient
 
 

@@ -212,24 +212,27 @@ def _gradient_search(loop, keys, scenarios, duration, baseline, objective, step,
         value = sum(w * ratios[k] for k, w in weights.items())
         for k in constrained:
             value = value + penalty * jnp.maximum(ratios[k] - 1.0, 0.0) ** 2
-        return value
+        return value, ratios
 
     spans = {s: high - low for s, (_, low, high) in keys.items()}
+    evaluated = {}      # z -> (objective, ratios): the result's, without another simulation
 
     def fun(z):
         params = {keys[s][0]: keys[s][1] + spans[s] * z[i] for i, s in enumerate(keys)}
-        value, grad = metric_gradient(loop, roads, duration, metric=objective_of,
-                                      params=params, draws=draws, step=step,
-                                      return_value=True)
+        value, grad, ratios = metric_gradient(loop, roads, duration, metric=objective_of,
+                                              params=params, draws=draws, step=step,
+                                              return_value=True, has_aux=True)
+        evaluated[tuple(z)] = value, ratios
         return value, np.array([grad[keys[s][0]] * spans[s] for s in keys])
 
     # SLSQP's quasi-Newton steps suit a few bounded parameters: on the paper's
     # fuzzy scales it needs about 11 gradients where L-BFGS-B needs 16 to 40,
     # its line searches running into the box (benchmarks/bench_tune.py).
-    return scipy.optimize.minimize(fun, np.full(len(keys), 0.5), jac=True, method="SLSQP",
-                                   bounds=[(0.0, 1.0)] * len(keys),
-                                   options={"maxiter": maxiter, "ftol": _FTOL},
-                                   callback=callback)
+    found = scipy.optimize.minimize(fun, np.full(len(keys), 0.5), jac=True, method="SLSQP",
+                                    bounds=[(0.0, 1.0)] * len(keys),
+                                    options={"maxiter": maxiter, "ftol": _FTOL},
+                                    callback=callback)
+    return found, evaluated.get(tuple(found.x))
 
 
 def _scenarios(road, draws, loop):
@@ -376,8 +379,9 @@ def tune(controller, bounds, road, duration, *, weights=None,
     def advance(*_args, **_kwargs):
         bar.update(1)
 
+    known = None            # the best candidate's objective and ratios, if computed
     if method == "gradient":
-        found = _gradient_search(loop, keys, (roads, draws or None), duration, baseline,
+        found, known = _gradient_search(loop, keys, (roads, draws or None), duration, baseline,
                                  (*_metrics(weights, constrained), penalty), step, maxiter,
                                  advance)
         best = np.array([keys[s][1] + (keys[s][2] - keys[s][1]) * found.x[i]
@@ -389,9 +393,10 @@ def tune(controller, bounds, road, duration, *, weights=None,
             seed=seed, polish=False, tol=1e-3, callback=advance)
         best = np.atleast_1d(found.x)
     finish(bar)
-    value, ratios = run(best[:, None])
+    if known is None:
+        value, ratios = run(best[:, None])
+        known = float(value[0]), {k: float(v[0]) for k, v in ratios.items()}
     parameters = {s: float(best[i]) for i, s in enumerate(keys)}
     return TuningResult(parameters=parameters,
                         block_params={keys[s][0]: v for s, v in parameters.items()},
-                        objective=float(value[0]),
-                        ratios={k: float(v[0]) for k, v in ratios.items()}, optimizer=found)
+                        objective=known[0], ratios=known[1], optimizer=found)
