@@ -9,18 +9,24 @@ each after a ramp-in cycle, 1 kHz, force noise 1 % of each test's RMS) are fitte
    the same compiled JAX replay (``jacobian="2-point"``), a full fit;
 3. baseline (b): ``scipy.optimize.least_squares`` with finite-difference Jacobians of a
    plain scipy simulation (``solve_ivp`` LSODA per test, rtol 1e-6, the way one would
-   write it without mrcontrol). A full fit would take hours: the cost of one residual
-   evaluation is measured and multiplied by the evaluations a fit needs (those of the
-   JAX fit, each Jacobian 12 evaluations), as the printout says.
+   write it without mrcontrol), from the same start, with the same residuals, method
+   and tolerances (the difference step 1e-3, the square root of the integration's
+   relative error: smaller steps difference the solver's error). Such a fit runs for
+   tens of minutes, so it is stopped when it has run 10 times as long as the JAX fit
+   (``--cap``): if it has not returned by then, the JAX fit is at least that many
+   times faster, measured. ``--full`` lets it finish.
 
 Prints the time of each and the ratios, the recovered parameters against the true
 ones with their confidence intervals, and the poorly identified combinations.
 
     python benchmarks/bench_identify.py
+    python benchmarks/bench_identify.py --cap 20    # baseline (b) stopped at 20x
+    python benchmarks/bench_identify.py --full      # baseline (b) to the end
 """
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import time
 
@@ -55,7 +61,51 @@ def scipy_residual(values, data):
     return np.concatenate(out)
 
 
-def main():
+class _OutOfTime(Exception):
+    """Raised by the baseline's residual when the baseline has used its time."""
+
+
+def scipy_fit(start, data, seconds):
+    """Baseline (b): least squares with finite-difference Jacobians of ``scipy_residual``.
+
+    Parameters relative to their start values, ``method="trf"``, ``x_scale="jac"``
+    and tolerances 1e-8, as ``fit_damper``. Returns ``(finished, evaluations, best
+    cost, best values, seconds)``; stopped, unfinished, once ``seconds`` have passed.
+    """
+    from scipy.optimize import least_squares
+
+    names = list(start)
+    scale = np.array([start[n] for n in names])
+    best = {"cost": np.inf, "x": np.ones(len(names)), "n": 0}
+    t0 = time.perf_counter()
+
+    def residual(x):
+        if time.perf_counter() - t0 > seconds:
+            raise _OutOfTime
+        r = scipy_residual(dict(zip(names, x * scale)), data)
+        best["n"] += 1
+        cost = 0.5 * float(r @ r)
+        if cost < best["cost"]:
+            best.update(cost=cost, x=x.copy())
+        return r
+
+    try:
+        least_squares(residual, np.ones(len(names)), jac="2-point", diff_step=1e-3,
+                      bounds=(0.0, np.inf), method="trf", x_scale="jac", xtol=1e-8,
+                      ftol=1e-8, gtol=1e-8, max_nfev=100)
+        finished = True
+    except _OutOfTime:
+        finished = False
+    return (finished, best["n"], best["cost"], dict(zip(names, best["x"] * scale)),
+            time.perf_counter() - t0)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--cap", type=float, default=10.0,
+                        help="stop baseline (b) at this many times the JAX fit's time")
+    parser.add_argument("--full", action="store_true", help="let baseline (b) finish")
+    args = parser.parse_args(argv)
     t0 = time.perf_counter()
     data = test_rig(SpencerBoucWen(), amplitudes=[0.005, 0.010, 0.015],
                     frequencies=[1.0, 2.0, 4.0], currents=[0.0, 1.0, 2.0], cycles=3,
@@ -76,16 +126,20 @@ def main():
     jax_fit = results["jax"]
     print(f"ratio (a), finite differences of the same compiled replay / JAX: "
           f"{results['2-point'].seconds / jax_fit.seconds:.1f}x (both measured)")
-    t0 = time.perf_counter()
-    scipy_residual(off, data)
-    per_eval = time.perf_counter() - t0
-    evaluations = int(jax_fit.starts["nfev"][0]) + len(free) * int(jax_fit.starts["njev"][0])
-    estimate = evaluations * per_eval
-    print(f"baseline (b), solve_ivp per test: one residual evaluation {per_eval:.1f} s "
-          f"(measured); a fit with the JAX fit's nfev + {len(free)} x njev = {evaluations} "
-          f"evaluations: {estimate:.0f} s (extrapolated)")
-    print(f"ratio (b), finite differences of a plain scipy simulation / JAX: "
-          f"{estimate / jax_fit.seconds:.0f}x (extrapolated)")
+    cap = np.inf if args.full else args.cap * jax_fit.seconds
+    finished, evaluations, cost, values, seconds = scipy_fit(off, data, cap)
+    worst = max(abs(values[n] / getattr(SPENCER_1997, n) - 1.0) for n in free)
+    print(f"baseline (b), solve_ivp per test: {evaluations} residual evaluations in "
+          f"{seconds:.0f} s ({seconds / max(evaluations, 1):.1f} s each), "
+          f"{'finished' if finished else 'stopped unfinished'}; best cost {cost:.6g} "
+          f"(JAX fit: {jax_fit.cost:.6g}), worst parameter {worst:.1%} off")
+    if finished:
+        print(f"ratio (b), finite differences of a plain scipy simulation / JAX: "
+              f"{seconds / jax_fit.seconds:.1f}x (both measured)")
+    else:
+        print(f"ratio (b), finite differences of a plain scipy simulation / JAX: at least "
+              f"{seconds / jax_fit.seconds:.1f}x (measured: the baseline had not finished "
+              f"when stopped)")
     table = jax_fit.parameters[jax_fit.parameters["fitted"]].copy()
     table["true"] = [getattr(SPENCER_1997, n) for n in table.index]
     table["error %"] = 100.0 * (table["value"] / table["true"] - 1.0)
