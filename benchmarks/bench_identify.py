@@ -9,12 +9,13 @@ each after a ramp-in cycle, 1 kHz, force noise 1 % of each test's RMS) are fitte
    the same compiled JAX replay (``jacobian="2-point"``), a full fit;
 3. baseline (b): ``scipy.optimize.least_squares`` with finite-difference Jacobians of a
    plain scipy simulation (``solve_ivp`` LSODA per test, rtol 1e-6, the way one would
-   write it without mrcontrol), from the same start, with the same residuals, method
-   and tolerances (the difference step 1e-3, the square root of the integration's
-   relative error: smaller steps difference the solver's error). Such a fit runs for
-   tens of minutes, so it is stopped when it has run 10 times as long as the JAX fit
-   (``--cap``): if it has not returned by then, the JAX fit is at least that many
-   times faster, measured. ``--full`` lets it finish.
+   write it without mrcontrol), fitting the JAX fit's parameters from the same start,
+   with the same residuals, bounds, method and tolerances (the difference step 1e-3,
+   the square root of the integration's relative error: smaller steps difference the
+   solver's error). Its evaluations take about 8 s each, so it is stopped when it
+   has run 10 times as long as the JAX fit (``--cap``): if it has not returned by
+   then, the JAX fit is at least that many times faster, measured. ``--full`` lets
+   it run to its end (up to 100 evaluations and their Jacobians).
 
 Prints the time of each and the ratios, the recovered parameters against the true
 ones with their confidence intervals, and the poorly identified combinations.
@@ -65,24 +66,27 @@ class _OutOfTime(Exception):
     """Raised by the baseline's residual when the baseline has used its time."""
 
 
-def scipy_fit(start, data, seconds):
+def scipy_fit(start, names, data, seconds):
     """Baseline (b): least squares with finite-difference Jacobians of ``scipy_residual``.
 
-    Parameters relative to their start values, ``method="trf"``, ``x_scale="jac"``
-    and tolerances 1e-8, as ``fit_damper``. Returns ``(finished, evaluations, best
-    cost, best values, seconds)``; stopped, unfinished, once ``seconds`` have passed.
+    The parameters ``names`` are fitted from ``start`` (the others held there),
+    relative to their start values, with ``fit_damper``'s default bounds (``x0``
+    signed, the others >= 0), ``method="trf"``, ``x_scale="jac"``, tolerances
+    1e-8 and at most 100 evaluations. Returns ``(status, evaluations, best cost
+    among them, its values, seconds)``: status ``"stopped"`` once ``seconds`` have
+    passed, else least_squares' own message.
     """
     from scipy.optimize import least_squares
 
-    names = list(start)
     scale = np.array([start[n] for n in names])
+    low = np.array([-np.inf if n == "x0" else 0.0 for n in names])
     best = {"cost": np.inf, "x": np.ones(len(names)), "n": 0}
     t0 = time.perf_counter()
 
     def residual(x):
         if time.perf_counter() - t0 > seconds:
             raise _OutOfTime
-        r = scipy_residual(dict(zip(names, x * scale)), data)
+        r = scipy_residual({**start, **dict(zip(names, x * scale))}, data)
         best["n"] += 1
         cost = 0.5 * float(r @ r)
         if cost < best["cost"]:
@@ -90,13 +94,12 @@ def scipy_fit(start, data, seconds):
         return r
 
     try:
-        least_squares(residual, np.ones(len(names)), jac="2-point", diff_step=1e-3,
-                      bounds=(0.0, np.inf), method="trf", x_scale="jac", xtol=1e-8,
-                      ftol=1e-8, gtol=1e-8, max_nfev=100)
-        finished = True
+        status = least_squares(residual, np.ones(len(names)), jac="2-point", diff_step=1e-3,
+                               bounds=(low, np.inf), method="trf", x_scale="jac", xtol=1e-8,
+                               ftol=1e-8, gtol=1e-8, max_nfev=100).message
     except _OutOfTime:
-        finished = False
-    return (finished, best["n"], best["cost"], dict(zip(names, best["x"] * scale)),
+        status = "stopped"
+    return (status, best["n"], best["cost"], dict(zip(names, best["x"] * scale)),
             time.perf_counter() - t0)
 
 
@@ -127,12 +130,16 @@ def main(argv=None):
     print(f"ratio (a), finite differences of the same compiled replay / JAX: "
           f"{results['2-point'].seconds / jax_fit.seconds:.1f}x (both measured)")
     cap = np.inf if args.full else args.cap * jax_fit.seconds
-    finished, evaluations, cost, values, seconds = scipy_fit(off, data, cap)
-    worst = max(abs(values[n] / getattr(SPENCER_1997, n) - 1.0) for n in free)
-    print(f"baseline (b), solve_ivp per test: {evaluations} residual evaluations in "
-          f"{seconds:.0f} s ({seconds / max(evaluations, 1):.1f} s each), "
-          f"{'finished' if finished else 'stopped unfinished'}; best cost {cost:.6g} "
-          f"(JAX fit: {jax_fit.cost:.6g}), worst parameter {worst:.1%} off")
+    fitted = list(jax_fit.parameters.index[jax_fit.parameters["fitted"]])
+    status, evaluations, cost, values, seconds = scipy_fit(off, fitted, data, cap)
+    errors = {n: values[n] / getattr(SPENCER_1997, n) - 1.0 for n in fitted}
+    print(f"baseline (b), solve_ivp per test, the {len(fitted)} parameters of the JAX fit: "
+          f"{evaluations} residual evaluations in {seconds:.0f} s "
+          f"({seconds / max(evaluations, 1):.1f} s each), "
+          f"{'stopped unfinished' if status == 'stopped' else 'returned: ' + status}; "
+          f"best cost among them {cost:.6g} (JAX fit: {jax_fit.cost:.6g}); parameters "
+          f"off the truth: " + ", ".join(f"{n} {e:+.1%}" for n, e in errors.items()))
+    finished = status != "stopped"
     if finished:
         print(f"ratio (b), finite differences of a plain scipy simulation / JAX: "
               f"{seconds / jax_fit.seconds:.1f}x (both measured)")

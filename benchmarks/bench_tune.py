@@ -10,7 +10,10 @@ class C roads at 20 m/s (4 s, 1 ms step), each with its own draw of the body
 mass. Every row starts with JAX's compilation caches cleared
 (``jax.clear_caches()``), so each pays for all it compiles (the passive
 baseline, the simulations or the gradient, the final evaluation) and none
-profits from a row before it. It takes a few minutes.
+profits from a row before it. A last line prints how much the fuzzy gradient
+design's objective moves at half the step: the objective's discretisation
+error, the size of the gradient method's stopping tolerance. It takes about a
+minute.
 
     python benchmarks/bench_tune.py
     python benchmarks/bench_tune.py --roads 16   # more roads in the robust rows (8)
@@ -29,6 +32,19 @@ from doc_tables import add_write_option, command, rst_table, write
 import mrcontrol
 
 
+def objective(controller, step):
+    """``tune``'s default objective of ``controller`` on the paper's step at ``step``."""
+    names = ("rms:a_p", "rms:suspension_travel", "rms:tyre_force")
+    road, duration = mrcontrol.paper_step(), mrcontrol.paper.PAPER_DURATION
+    passive = mrcontrol.simulate_batch(mrcontrol.closed_loop(None), road, duration, step=step)
+    response = mrcontrol.simulate_batch(
+        mrcontrol.closed_loop(controller, damper=mrcontrol.paper.paper_damper()), road,
+        duration, step=step)
+    value, _ = mrcontrol.studies.tuning_objective(
+        response, {k: mrcontrol.evaluate_metric(passive, k) for k in names})
+    return float(value[0])
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--roads", type=int, default=8,
@@ -36,7 +52,8 @@ def main(argv=None):
     add_write_option(parser, "bench_tune.rst")
     args = parser.parse_args(argv)
     table = []
-    print(f"{'design':14s} {'method':24s} {'time s':>7s} {'objective':>10s}  parameters")
+    print(f"{'design':14s} {'method':24s} {'time s':>7s} {'iter':>5s} {'evals':>6s} "
+          f"{'objective':>10s}  parameters")
     rng = np.random.default_rng(0)
     robust = {"road": [mrcontrol.iso8608_road("C", 20.0, 90.0, seed=s)
                        for s in range(args.roads)],
@@ -58,13 +75,26 @@ def main(argv=None):
                                     method=method, seed=0, **scenario, **options)
             cost = time.perf_counter() - start
             values = ", ".join(f"{k} = {v:.4g}" for k, v in result.parameters.items())
-            print(f"{name:14s} {method:24s} {cost:7.1f} {result.objective:10.4f}  {values}",
-                  flush=True)
-            table.append([name, method, f"{cost:.1f}", f"{result.objective:.4f}", values])
+            # iterations: generations or SLSQP iterations; evaluations: batched
+            # simulations (one per generation, and the first) or gradients
+            found = result.optimizer
+            evaluations = found.nfev
+            print(f"{name:14s} {method:24s} {cost:7.1f} {found.nit:5d} {evaluations:6d} "
+                  f"{result.objective:10.4f}  {values}", flush=True)
+            table.append([name, method, f"{cost:.1f}", str(found.nit), str(evaluations),
+                          f"{result.objective:.4f}", values])
+            if name == "fuzzy" and method == "gradient":
+                design = factory(**result.parameters)
+                shift = (objective(design, mrcontrol.paper.TUNING_STEP / 2)
+                         - objective(design, mrcontrol.paper.TUNING_STEP))
     if args.write:
         write("bench_tune.rst",
-              rst_table(["design", "method", "time s", "objective", "parameters"], table),
+              rst_table(["design", "method", "time s", "iterations", "evaluations",
+                         "objective", "parameters"], table),
               command("bench_tune.py", argv))
+    print(f"the fuzzy gradient design's objective at half the step: {shift:+.1e} "
+          "(the objective's discretisation error, of which the gradient method's stopping "
+          "tolerance is the size)")
 
 
 if __name__ == "__main__":

@@ -5,6 +5,7 @@ import pytest
 
 import mrcontrol
 from mrcontrol import closed_loop, rms, simulate, simulate_batch, skyhook, tune
+from mrcontrol.analysis import gradient as gradient_module
 from mrcontrol.analysis.gradient import TracedResponse
 from mrcontrol.studies.progress import finish
 
@@ -131,6 +132,61 @@ def test_auxiliary_values_are_averaged_like_the_metric(loop):
                                   has_aux="yes")
 
 
+def test_auxiliary_values_over_several_chunks_equal_one_chunk(loop):
+    def metric(response):
+        a_p = mrcontrol.metrics.get_metric("rms:a_p").traced(response.outputs)
+        return a_p, {"square": a_p ** 2}
+
+    one = mrcontrol.metric_gradient(loop, ROADS, DURATION, metric=metric, params=POINT,
+                                    has_aux=True)
+    try:
+        mrcontrol.config.set_defaults("engine", jax_chunk=2)    # 3 roads: chunks of 2 and 1
+        chunked = mrcontrol.metric_gradient(loop, ROADS, DURATION, metric=metric,
+                                            params=POINT, has_aux=True)
+    finally:
+        mrcontrol.config.reset_defaults()
+    assert chunked[0] == pytest.approx(one[0], rel=1e-12)
+    assert chunked[1] == pytest.approx(one[1], rel=1e-12)
+
+
+@pytest.mark.parametrize("returned, message", [
+    (lambda a: a, "must return \\(value, aux\\)"),
+    (lambda a: (a, [a]), "must return \\(value, aux\\)"),
+    (lambda a: (a, {1: a}), "must return \\(value, aux\\)"),
+    (lambda a: (a, {"twice": a * np.ones(2)}), "aux\\['twice'\\] must be a scalar"),
+])
+def test_a_has_aux_metric_must_return_a_value_and_a_dict_of_scalars(loop, returned, message):
+    def metric(response):
+        return returned(mrcontrol.metrics.get_metric("rms:a_p").traced(response.outputs))
+
+    with pytest.raises(TypeError, match="has_aux: the metric" + ".*" + message):
+        mrcontrol.metric_gradient(loop, STEP, DURATION, metric=metric, params=POINT,
+                                  has_aux=True)
+
+
+def test_tuning_by_gradient_reports_its_optimum_and_scales_its_tolerance():
+    pytest.importorskip("jax")
+    bounds = {"c_sky": (500.0, 8000.0)}
+    found = {}
+    for weight in (1.0, 1e-3):        # the stopping tolerance follows the objective's scale
+        found[weight] = tune(skyhook(), bounds, STEP, DURATION, method="gradient",
+                             maxiter=20, damper=DAMPER, weights={"rms:a_p": weight},
+                             constrained=())
+        result = found[weight]
+        # the objective and ratios come from the optimiser's own last evaluation
+        assert result.objective == pytest.approx(result.optimizer.fun, rel=1e-14)
+        assert result.objective == pytest.approx(weight * result.ratios["rms:a_p"], rel=1e-12)
+    assert found[1e-3].parameters["c_sky"] == pytest.approx(found[1.0].parameters["c_sky"],
+                                                            rel=1e-3)
+    assert found[1.0].optimizer.nit > 1
+    # the same tune again reuses the compiled gradient (same objective and baselines)
+    compiled = set(gradient_module._CACHE)     # (a new compilation would add a key)
+    again = tune(skyhook(), bounds, STEP, DURATION, method="gradient", maxiter=20,
+                 damper=DAMPER, weights={"rms:a_p": 1.0}, constrained=())
+    assert set(gradient_module._CACHE) == compiled
+    assert again.parameters == found[1.0].parameters
+
+
 @pytest.mark.slow
 def test_robust_tuning_by_gradient_is_no_worse_than_evolution():
     pytest.importorskip("jax")
@@ -149,7 +205,7 @@ def test_robust_tuning_by_gradient_is_no_worse_than_evolution():
                                    "c_sky"])}), "a_p")
     assert found.objective == pytest.approx(np.mean(tuned / passive), rel=1e-9)
     assert found.ratios["rms:a_p"] == pytest.approx(found.objective, rel=1e-12)
-    assert found.objective <= evolved.objective + 1e-6
+    assert found.objective <= evolved.objective + 1e-4      # (the stopping tolerance)
 
 
 def test_tune_refuses_draws_that_do_not_match_the_roads():

@@ -229,6 +229,20 @@ def _tile(value, copies, shared=1):
     return jnp.tile(value, (1,) * (jnp.ndim(value) - 1) + (copies,))
 
 
+def _with_aux(returned):
+    """A ``has_aux`` metric's ``(value, aux)``, checked (shapes are known when traced)."""
+    if not (isinstance(returned, tuple) and len(returned) == 2 and
+            isinstance(returned[1], dict) and all(isinstance(k, str) for k in returned[1])):
+        raise TypeError(f"has_aux: the metric must return (value, aux) with aux a dict of "
+                        f"scalars by name, got {type(returned).__name__}")
+    value, aux = returned
+    for name, item in {"value": value, **{f"aux[{k!r}]": v for k, v in aux.items()}}.items():
+        if np.ndim(item) != 0:
+            raise TypeError(f"has_aux: the metric's {name} must be a scalar, got shape "
+                            f"{np.shape(item)}")
+    return value, aux
+
+
 def _compiled(spec, labels, rows, function, metric_key, names, mode, size, has_aux):
     """The jitted ``(total, gradient, aux totals)`` of one chunk of ``size`` scenarios."""
     import jax
@@ -250,7 +264,7 @@ def _compiled(spec, labels, rows, function, metric_key, names, mode, size, has_a
         def one(y, scenario):
             outputs = {labels[r]: y[:, i] for i, r in enumerate(rows)}
             value = function(TracedResponse(time, outputs, scenario))
-            return value if has_aux else (value, {})
+            return _with_aux(value) if has_aux else (value, {})
 
         value, aux = jax.vmap(one, in_axes=(2, 0))(ys, index)
         return jnp.sum(weights * value), {k: jnp.sum(weights * v) for k, v in aux.items()}
@@ -373,6 +387,9 @@ def metric_gradient(system, road, duration, *, metric="rms:a_p", params, dt=1e-3
         and drawn, the mode is unknown, or the metric is unknown or not
         traceable (the message lists the traceable ones), or ``has_aux`` is
         set for a metric given by name.
+    TypeError
+        If a flag is not a bool, or a ``has_aux`` metric does not return
+        ``(value, aux)`` of a scalar and a dict of scalars by name.
     """
     import jax
 
@@ -412,13 +429,16 @@ def metric_gradient(system, road, duration, *, metric="rms:a_p", params, dt=1e-3
     aux = {k: v / n for k, v in aux.items()}
     if not (np.isfinite(value) and all(np.isfinite(v) for v in gradient.values())):
         raise ValueError(f"the metric or its gradient is not finite at {params!r}")
+    if not all(np.isfinite(v) for v in aux.values()):
+        raise ValueError(f"has_aux: an auxiliary value is not finite at {params!r}: {aux}")
     if has_aux:
         return (value, gradient, aux) if return_value else (gradient, aux)
     return (value, gradient) if return_value else gradient
 
 
 def _run_chunks(jobs):
-    """Each chunk's ``(total, gradient)``; the first alone (it compiles), the others on threads."""
+    """Each chunk's ``(total, gradient, aux)``; the first alone (it compiles), the others on
+    threads."""
     import jax
 
     def one(job):

@@ -56,11 +56,13 @@ DEFAULT_WEIGHTS = {"rms:a_p": 1.0}
 #: Metrics held to the passive car's by default.
 _CONSTRAINED = ("rms:suspension_travel", "rms:tyre_force")
 
-# The gradient method stops when an iteration changes the objective (a sum of
-# ratios to the passive car, of order 1) by less than this: about its own
-# discretisation error at the paper's 0.5 ms step (halving the step moves the
-# tuned fuzzy design's objective by 1.3e-4), so smaller gains are not real.
-# Differential evolution stops on a population spread of 1e-3.
+# The gradient method (SLSQP) stops when an iteration changes the objective by
+# less than this times the passive car's objective (the sum of the weights), or
+# moves the scaled parameters (each bound's span is 1) by less than that. 1e-4
+# of the passive car's objective is below what the fixed-step simulation
+# resolves: halving the paper's 0.5 ms step moves the objective of its tuned
+# fuzzy design by about 1e-4. Differential evolution stops on a population
+# spread of 1e-3.
 _FTOL = 1e-4
 
 
@@ -97,7 +99,8 @@ class TuningResult:
         Objective value of the best candidate.
     ratios : dict
         Each weighted or constrained metric over the passive car's, by
-        metric name, for the best candidate (from the batched simulation).
+        metric name, for the best candidate (from its simulation: the
+        batched one, or the gradient method's last one there).
     optimizer : scipy.optimize.OptimizeResult
         The optimiser's own result.
     """
@@ -196,16 +199,27 @@ def _keys(loop, bounds):
     return keys
 
 
-def _gradient_search(loop, keys, scenarios, duration, baseline, objective, step, maxiter,
-                     callback):
+_OBJECTIVES = {}            # traced objectives by their constants (see _traced_objective)
+
+
+def _traced_objective(weights, constrained, used, penalty, baseline):
+    """The traced ``J`` of each scenario and its ratios, ``(value, ratios)``.
+
+    The passive baselines are constants of the traced function, and
+    :func:`metric_gradient` caches its compilation by that function: one
+    function per set of constants lets a ``tune`` repeated on the same
+    scenarios reuse the compiled gradient.
+    """
     import jax.numpy as jnp
 
-    from ..analysis.gradient import metric_gradient
+    key = (tuple(weights.items()), tuple(constrained), penalty,
+           tuple((k, np.shape(v), np.asarray(v, dtype=float).tobytes())
+                 for k, v in baseline.items()))
+    function = _OBJECTIVES.get(key)
+    if function is not None:
+        return function
 
-    roads, draws = scenarios
-    weights, constrained, used, penalty = objective
-
-    def objective_of(response):
+    def function(response):
         # each scenario's ratios to the passive car on that scenario
         ratios = {k: m.traced(response.outputs) / jnp.asarray(baseline[k])[response.scenario]
                   for k, m in used.items()}
@@ -214,7 +228,27 @@ def _gradient_search(loop, keys, scenarios, duration, baseline, objective, step,
             value = value + penalty * jnp.maximum(ratios[k] - 1.0, 0.0) ** 2
         return value, ratios
 
+    if len(_OBJECTIVES) >= 16:
+        del _OBJECTIVES[next(iter(_OBJECTIVES))]
+    _OBJECTIVES[key] = function
+    return function
+
+
+def _gradient_search(loop, keys, scenarios, duration, baseline, objective, step, maxiter,
+                     callback):
+    """SLSQP on the scaled parameters with gradients from :func:`metric_gradient`.
+
+    Returns the optimiser's result and ``(objective, ratios)`` at its ``x``
+    as computed by the gradient there (``None`` if ``x`` was not evaluated).
+    """
+    from ..analysis.gradient import metric_gradient
+
+    roads, draws = scenarios
+    weights, constrained, used, penalty = objective
+    objective_of = _traced_objective(weights, constrained, used, penalty, baseline)
+
     spans = {s: high - low for s, (_, low, high) in keys.items()}
+    scale = sum(weights.values()) or 1.0        # the passive car's objective
     evaluated = {}      # z -> (objective, ratios): the result's, without another simulation
 
     def fun(z):
@@ -223,15 +257,17 @@ def _gradient_search(loop, keys, scenarios, duration, baseline, objective, step,
                                               params=params, draws=draws, step=step,
                                               return_value=True, has_aux=True)
         evaluated[tuple(z)] = value, ratios
-        return value, np.array([grad[keys[s][0]] * spans[s] for s in keys])
+        return value / scale, np.array([grad[keys[s][0]] * spans[s] for s in keys]) / scale
 
-    # SLSQP's quasi-Newton steps suit a few bounded parameters: on the paper's
-    # fuzzy scales it needs about 11 gradients where L-BFGS-B needs 16 to 40,
-    # its line searches running into the box (benchmarks/bench_tune.py).
+    # SLSQP's quasi-Newton steps suit a few bounded parameters (about 11
+    # gradients on the paper's fuzzy scales, benchmarks/bench_tune.py). Its
+    # ftol is absolute (on the objective and on the step) and its first step is
+    # the negative gradient, so it minimises J over the passive car's J.
     found = scipy.optimize.minimize(fun, np.full(len(keys), 0.5), jac=True, method="SLSQP",
                                     bounds=[(0.0, 1.0)] * len(keys),
                                     options={"maxiter": maxiter, "ftol": _FTOL},
                                     callback=callback)
+    found.fun, found.jac = found.fun * scale, found.jac * scale      # in J's units
     return found, evaluated.get(tuple(found.x))
 
 
@@ -381,9 +417,9 @@ def tune(controller, bounds, road, duration, *, weights=None,
 
     known = None            # the best candidate's objective and ratios, if computed
     if method == "gradient":
-        found, known = _gradient_search(loop, keys, (roads, draws or None), duration, baseline,
-                                 (*_metrics(weights, constrained), penalty), step, maxiter,
-                                 advance)
+        found, known = _gradient_search(
+            loop, keys, (roads, draws or None), duration, baseline,
+            (*_metrics(weights, constrained), penalty), step, maxiter, advance)
         best = np.array([keys[s][1] + (keys[s][2] - keys[s][1]) * found.x[i]
                          for i, s in enumerate(keys)])
     else:
