@@ -212,7 +212,9 @@ def _traced_objective(weights, constrained, used, penalty, baseline):
     """
     import jax.numpy as jnp
 
-    key = (tuple(weights.items()), tuple(constrained), penalty,
+    # (the metrics by value, their functions included: one registered again
+    # under its name with another function is another objective)
+    key = (tuple(weights.items()), tuple(constrained), penalty, tuple(used.items()),
            tuple((k, np.shape(v), np.asarray(v, dtype=float).tobytes())
                  for k, v in baseline.items()))
     function = _OBJECTIVES.get(key)
