@@ -68,23 +68,18 @@ class _JaxOps:
                 return jax.lax.select(pick, x, y)
             return jnp.where(pick, x, y)
 
-        @jax.custom_jvp
-        def pair_min(a, b):
-            return jnp.minimum(a, b)
+        def pair(op, first_wins):
+            # op(a, b) whose derivative is that of the argument it returns
+            @jax.custom_jvp
+            def f(a, b):
+                return op(a, b)
 
-        @pair_min.defjvp
-        def _pair_min_jvp(primals, tangents):
-            (a, b), (da, db) = primals, tangents
-            return jnp.minimum(a, b), select(a <= b, da, db)
+            @f.defjvp
+            def _f_jvp(primals, tangents):
+                (a, b), (da, db) = primals, tangents
+                return op(a, b), select(first_wins(a, b), da, db)
 
-        @jax.custom_jvp
-        def pair_max(a, b):
-            return jnp.maximum(a, b)
-
-        @pair_max.defjvp
-        def _pair_max_jvp(primals, tangents):
-            (a, b), (da, db) = primals, tangents
-            return jnp.maximum(a, b), select(a >= b, da, db)
+            return f
 
         def bounded(op):
             # op(x, constants...) whose derivative is dx where the value is x, else 0
@@ -100,7 +95,8 @@ class _JaxOps:
 
             return f
 
-        self._pair = {"min": pair_min, "max": pair_max}
+        self._pair = {"min": pair(jnp.minimum, lambda a, b: a <= b),
+                      "max": pair(jnp.maximum, lambda a, b: a >= b)}
         self._bounded = {"min": bounded(lambda x, lo, hi: jnp.minimum(x, hi)),
                          "max": bounded(lambda x, lo, hi: jnp.maximum(x, lo)),
                          "clip": bounded(lambda x, lo, hi: jnp.clip(x, lo, hi))}
