@@ -200,6 +200,12 @@ def test_fit_choi_coefficients():
     assert result.errors["nrmse"].max() < 0.04
     assert isinstance(result.model, ChoiPolynomialDamper)
     assert "c_upper_6" in result.parameters.index
+    # the returned model itself, run on the rig, gives the data's forces as closely
+    again = _rig(result.model, currents=(0.0, 1.0, 2.0))
+    for (_, g), (_, h) in zip(data.groupby("test"), again.groupby("test")):
+        f = g["force"].to_numpy()
+        error = np.sqrt(np.mean((h["force"].to_numpy() - f) ** 2) / np.mean(f ** 2))
+        assert error < 0.04
 
 
 def test_fit_plot_and_pre_yield(clean):

@@ -100,7 +100,8 @@ class _TracedChoi(ChoiPolynomialDamper):
 
         rows = self._rows
         xp = namespace(*[c for r in rows for c in r])
-        lb, ub, lc, uc = (xp.stack([xp.asarray(c) for c in r]) for r in rows)
+        # (the rows are in ChoiParameters.BRANCHES order: b_lower, c_lower, b_upper, c_upper)
+        lb, lc, ub, uc = (xp.stack([xp.asarray(c) for c in r]) for r in rows)
         return xp.stack([lb, ub - lb, lc, uc - lc])
 
 
