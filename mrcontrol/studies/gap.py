@@ -21,7 +21,7 @@ import control
 import numpy as np
 
 from ..analysis.objectives import objective_metric
-from ..analysis.optimal import optimal_current
+from ..analysis.optimal import current_trajectory, optimal_current
 from ..blocks.checks import choice, flag, integer, mapping, positive, sequence
 from ..controllers.registry import CONTROLLERS, make_controller
 from ..engine.simulation import simulate
@@ -165,14 +165,17 @@ def controller_gap(controllers, roads=None, duration=4.0, *, metric="a_w", sampl
     loops = {name: closed_loop(block, damper, car) for name, block in named.items()}
     rows, optima = [], {}
     for road_name, road in roads.items():
-        values = {}
+        values, starts = {}, {}
         for name, loop in loops.items():
             response = simulate(loop, road, duration, dt=dt)
             labels = list(response.output_labels)
             values[name] = float(measure(np.asarray(response.outputs[labels.index(
                 measure.signal)])))
+            # each controller's current starts the optimum (as optimal_current would
+            # take it from simulating the same loop again)
+            starts[name] = current_trajectory(response, sample_time)
         best = optimal_current(system, road, duration, metric=metric, sample_time=sample_time,
-                               dt=dt, maxiter=maxiter, active=active, starts=named,
+                               dt=dt, maxiter=maxiter, active=active, starts=starts,
                                damper=damper, **options)
         optima[road_name] = best
         bound = best.active_bound.value if best.active_bound is not None else np.nan
