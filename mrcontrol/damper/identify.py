@@ -366,9 +366,9 @@ def fit_damper(model, data, *, fit=None, bounds=None, starts=3, weights=None,
         jac = best.jac            # at best.x: the exact one, or finite differences
         fitted_forces = np.asarray(forces(jnp.asarray(theta)))
         fitted = {**values, **{n: float(theta[k] * scales[k]) for k, n in enumerate(free)}}
-        val_forces = val_batch = None
+        val_forces = val_batch = vmask = None
         if validation is not None:
-            val_batch = _batch(validation, warmup)[0]
+            val_batch, vmask = _batch(validation, warmup)
             val_forces = np.asarray(jax.jit(replay_function(
                 par, fitted, free, np.ones(len(free)), val_batch, substeps))(
                 jnp.asarray([fitted[n] for n in free])))
@@ -389,7 +389,6 @@ def fit_damper(model, data, *, fit=None, bounds=None, starts=3, weights=None,
     errors, fit_forces = _errors(batch, mask, fitted_forces, "fit", pre_yield)
     more_forces = None
     if validation is not None:
-        val_batch, vmask = _batch(validation, warmup)
         more, more_forces = _errors(val_batch, vmask, val_forces, "validation", pre_yield)
         errors = pd.concat([errors, more], ignore_index=True)
     return FitResult(

@@ -218,10 +218,12 @@ def tune_for_roads(name, *, roads=None, duration=None, maxiter=8, popsize=6, see
         values = _road_metrics(loop, roads, duration, n, params, step)
         return {k: v / passive[k] for k, v in values.items()}
 
-    def objective(x):
-        r = ratios(x)
+    def of_ratios(r):
         excess = sum(np.maximum(r[k] - 1.0, 0.0) ** 2 for k in r if k != "a_w")
         return np.mean(r["a_w"] + penalty * excess, axis=1)
+
+    def objective(x):
+        return of_ratios(ratios(x))
 
     found = scipy.optimize.differential_evolution(
         objective, list(bounds.values()), vectorized=True, updating="deferred",
@@ -229,7 +231,7 @@ def tune_for_roads(name, *, roads=None, duration=None, maxiter=8, popsize=6, see
     best = np.atleast_1d(found.x)
     r = ratios(best[:, None])
     return {"parameters": {**fixed, **{k: float(v) for k, v in zip(bounds, best)}},
-            "objective": float(objective(best[:, None])[0]),
+            "objective": float(of_ratios(r)[0]),
             "ratios": {k: float(v.mean()) for k, v in r.items()}, "optimizer": found}
 
 

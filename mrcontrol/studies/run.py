@@ -188,8 +188,8 @@ def run_study(spec, *, client=None, chunk_size=DEFAULT_CHUNK_SIZE, output=None,
     # the work of the whole study, before anything runs: every scenario's steps
     # times at least the car's states (a loop has more), as simulate_batch counts it
     step = config.defaults["engine.step"] if spec.step is None else spec.step
-    check_work(math.ceil(spec.duration / step), sum(stop - start for _, start, stop, _ in chunks),
-               len(STATE_NAMES), caller="study",
+    total = sum(stop - start for _, start, stop, _ in chunks)
+    check_work(math.ceil(spec.duration / step), total, len(STATE_NAMES), caller="study",
                hint="fewer scenarios (seeds, speeds, roads), a shorter duration or a larger step")
     store = None
     if output is not None:
@@ -200,7 +200,6 @@ def run_study(spec, *, client=None, chunk_size=DEFAULT_CHUNK_SIZE, output=None,
     finished = store.done() if store is not None else set()
     todo = [i for i in range(len(chunks)) if i not in finished]
     parts = {}
-    total = sum(stop - start for _, start, stop, _ in chunks)
     bar = _progress_bar(progress, total, total - sum(chunks[i][2] - chunks[i][1]
                                                      for i in todo))
 

@@ -375,7 +375,8 @@ def tune(controller, bounds, road, duration, *, weights=None,
         raise ValueError("bounds must name at least one parameter")
     if method not in TUNING_METHODS:
         raise ValueError(f"method must be one of {', '.join(TUNING_METHODS)}, got {method!r}")
-    _, _, used = _metrics(weights, constrained)
+    checked = _metrics(weights, constrained)          # (weights, constrained, used)
+    used = checked[2]
     penalty = real(penalty, "penalty", low=0.0)
     untraceable = [k for k, m in used.items() if not m.traceable]
     if method == "gradient" and untraceable:
@@ -421,7 +422,7 @@ def tune(controller, bounds, road, duration, *, weights=None,
     if method == "gradient":
         found, known = _gradient_search(
             loop, keys, (roads, draws or None), duration, baseline,
-            (*_metrics(weights, constrained), penalty), step, maxiter, advance)
+            (*checked, penalty), step, maxiter, advance)
         best = np.array([keys[s][1] + (keys[s][2] - keys[s][1]) * found.x[i]
                          for i, s in enumerate(keys)])
     else:
