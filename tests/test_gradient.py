@@ -139,12 +139,15 @@ def test_auxiliary_values_over_several_chunks_equal_one_chunk(loop):
 
     one = mrcontrol.metric_gradient(loop, ROADS, DURATION, metric=metric, params=POINT,
                                     has_aux=True)
+    before = set(gradient_module._CACHE)
     try:
         mrcontrol.config.set_defaults("engine", jax_chunk=2)    # 3 roads: chunks of 2 and 1
         chunked = mrcontrol.metric_gradient(loop, ROADS, DURATION, metric=metric,
                                             params=POINT, has_aux=True)
     finally:
         mrcontrol.config.reset_defaults()
+    # (it did run in chunks: a gradient of 2-scenario chunks was compiled)
+    assert [key[6] for key in set(gradient_module._CACHE) - before] == [2]
     assert chunked[0] == pytest.approx(one[0], rel=1e-12)
     assert chunked[1] == pytest.approx(one[1], rel=1e-12)
 

@@ -19,14 +19,14 @@ linear function of the force. With the force held over each sample period
 (exact zero-order-hold discretisation) and a quadratic metric -- the RMS of
 a signal, or of a linearly filtered one such as the Wk-weighted seat
 acceleration ``a_w`` -- the squared metric is a quadratic form of the force
-samples: :func:`active_bound` minimises it by one linear solve
-(normal equations of the lower-triangular Toeplitz convolution, its Gram
-matrix built in ``O(n^2)`` from running sums), exactly up to rounding.
+samples: :func:`active_bound` minimises it exactly, up to rounding, as a
+finite-horizon LQ problem with a known disturbance (a backward Riccati
+recursion over the plant's and the filter's states, then a forward pass).
 
 Constraints (``{"suspension_travel": limit, "tyre_load_ratio": "passive"}``)
 are RMS limits, quadratic as well: the problem stays convex and is solved
 through its Lagrangian dual, a concave function of one multiplier per
-constraint maximised by L-BFGS-B, each evaluation one linear solve. By
+constraint maximised by L-BFGS-B, each evaluation one Riccati pass. By
 weak duality the reported value is a lower bound for any multipliers, and
 it equals the constrained optimum at the dual optimum.
 
@@ -36,9 +36,9 @@ much suspension travel as the road asks. A useful bound limits travel and
 tyre load (:func:`mrcontrol.optimal_current` limits them to the levels of
 the semi-active optimum itself).
 
-Cost: an ``n``-sample problem (``n = duration / sample_time``) needs one
-``n x n`` Gram matrix per signal (8 n^2 bytes each: 128 MB at n = 4,000)
-and a Cholesky factorisation (``n^3 / 3`` flops) per dual evaluation.
+Cost: a Riccati pass over an ``n``-sample problem (``n = duration /
+sample_time``) takes a time linear in ``n`` and memory of ``n`` times the
+state count (a gain and a state per sample).
 """
 
 from __future__ import annotations
