@@ -283,6 +283,16 @@ def test_stiff_block_picks_rosenbrock(engine):
         mrcontrol.simulate(_stiff_lag(declare=False), road, 0.5, engine=engine)
 
 
+def test_a_stiff_declaration_follows_a_renamed_block():
+    # closed_loop renames a user's damper block to "damper": its stiffness must follow
+    from mrcontrol.blocks.declaration import renamed
+    from mrcontrol.engine.graph import stiff_states
+
+    out = renamed(_stiff_lag(), "damper")
+    assert out.name == "damper" and stiff_states(out) == ("x",)
+    assert stiff_states(renamed(_stiff_lag(declare=False), "damper")) == ()
+
+
 def test_bad_stiff_declaration():
     block = _stiff_lag()
     block.mrcontrol_stiff_states = ("q",)

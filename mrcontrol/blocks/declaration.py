@@ -513,7 +513,8 @@ def renamed(block, name):
     info = block_info(block)
     out = info.rebuild(name) if info is not None and info.rebuild is not None else \
         block.copy(name=name)
-    period = sample_time(block)
-    if period is not None:                  # a sampled block stays sampled
-        setattr(out, SAMPLE_TIME_ATTRIBUTE, period)
+    # attribute declarations (mrcontrol_*: sample time, stiff states) follow the block
+    for key, value in vars(block).items():
+        if key.startswith("mrcontrol_"):
+            setattr(out, key, value)
     return out
