@@ -272,3 +272,10 @@ def test_compare_refuses_a_duration_before_the_road_and_stray_arguments():
         compare(["skyhook"], "Z", 1.0)
     with pytest.raises(ValueError, match="speed must be > 0"):
         compare(["skyhook"], "C", 1.0, speed=0.0)
+
+
+def test_compare_refuses_a_road_that_gives_its_class_twice():
+    # 'class' and 'road_class' are one option: neither may be silently dropped
+    with pytest.raises(ValueError, match="both 'class' and 'road_class'"):
+        mrcontrol.compare(["skyhook"], {"kind": "iso8608", "class": "C", "road_class": "E"},
+                          0.5, speed=20.0)

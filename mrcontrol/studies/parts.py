@@ -136,6 +136,11 @@ def normalise_controllers(value):
     if isinstance(value, (str, ControllerSpec)):
         value = [value]
     if isinstance(value, dict):
+        # a controller table's key is its label (neither may be silently dropped)
+        for label, item in value.items():
+            if isinstance(item, dict) and item.get("label", label) != label:
+                raise ValueError(f"controllers[{label!r}] also gives label {item['label']!r}; "
+                                 "a controller table's key is its label: give one of them")
         value = [{"label": k, **_table(v, f"controllers[{k!r}]")} for k, v in value.items()]
     out = []
     for k, item in enumerate(value):
@@ -170,6 +175,9 @@ def normalise_roads(value):
         item = road_description(item, where) if isinstance(item, str) else _table(item, where)
         kind = choice(item.pop("kind", None), f"{where}['kind']", tuple(ROAD_KINDS))
         if "road_class" in item:
+            if "class" in item:
+                raise ValueError(f"{where} gives both 'class' and 'road_class' (the same "
+                                 "option); give one of them")
             item["class"] = item.pop("road_class")
         if isinstance(item.get("class"), str):
             item["class"] = item["class"].upper()

@@ -95,20 +95,6 @@ def _factor(value, name):
     return items
 
 
-def _check_conflicts(controllers, roads):
-    """Refuse the loose forms that say one thing twice (neither may be silently dropped)."""
-    if isinstance(controllers, dict):
-        for label, item in controllers.items():
-            if isinstance(item, dict) and item.get("label", label) != label:
-                raise ValueError(f"controllers[{label!r}] also gives label {item['label']!r}; "
-                                 "a controller table's key is its label: give one of them")
-    for k, road in enumerate([roads] if isinstance(roads, dict) else
-                             roads if isinstance(roads, (list, tuple)) else []):
-        if isinstance(road, dict) and "class" in road and "road_class" in road:
-            raise ValueError(f"roads[{k}] gives both 'class' and 'road_class' (the same "
-                             "option); give one of them")
-
-
 def _read_road_file(road, base):
     """Replace a measured road's ``file`` (relative to ``base``) by its profile."""
     kind = road.get("kind")
@@ -198,7 +184,6 @@ class StudySpec:
         def put(name, value):
             object.__setattr__(self, name, value)
 
-        _check_conflicts(self.controllers, self.roads)
         speeds = _factor(self.speeds, "speeds")
         speeds = (speeds,) if isinstance(speeds, numbers.Real) else speeds
         put("controllers", normalise_controllers(_factor(self.controllers, "controllers")))
