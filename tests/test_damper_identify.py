@@ -261,3 +261,16 @@ def test_fit_refuses_bad_input(clean):
         fit_damper(ChoiPolynomialDamper().with_branch(), clean)
     with pytest.raises(TypeError, match="DamperModel"):
         fit_damper(object(), clean)
+
+
+def test_row_weights_follow_their_rows_in_interleaved_data(clean):
+    # the tests' rows interleaved (each test's own order kept): weights given per row
+    # of that frame weigh the same samples as weights by test
+    mixed = clean.sort_values(["time", "test"], kind="stable").reset_index(drop=True)
+    first = clean["test"].iloc[0]
+    by_row = np.where(mixed["test"] == first, 0.0, 1.0)
+    rows = fit_damper(TanhDamper(OFF), mixed, starts=1, fit=["c0", "alpha1"], weights=by_row)
+    tests = fit_damper(TanhDamper(OFF), clean, starts=1, fit=["c0", "alpha1"],
+                       weights={first: 0.0})
+    assert rows.parameters["value"].to_dict() == pytest.approx(
+        tests.parameters["value"].to_dict(), rel=1e-9)

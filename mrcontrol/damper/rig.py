@@ -389,8 +389,9 @@ def check_test_data(data, name="data"):
     """``data`` if it is a test-data frame: the columns, finite, time increasing per test.
 
     Returns a copy with the required columns as floats, sorted by test
-    (stable, keeping each test's order). Errors name ``name`` and the column
-    or test at fault.
+    (stable, keeping each test's order) and indexed by each row's position in
+    ``data`` (so values given per row of ``data`` follow their rows). Errors
+    name ``name`` and the column or test at fault.
     """
     import pandas as pd
 
@@ -401,7 +402,7 @@ def check_test_data(data, name="data"):
     if missing:
         raise ValueError(f"{name} lacks the column(s) {missing}; test data needs "
                          f"{['test', *_REQUIRED]}")
-    data = data.copy()
+    data = data.reset_index(drop=True)      # (a copy, indexed by row position)
     for column in _REQUIRED:
         values = pd.to_numeric(data[column], errors="coerce").to_numpy(dtype=float)
         bad = ~np.isfinite(values)
@@ -422,4 +423,4 @@ def check_test_data(data, name="data"):
             raise ValueError(f"{name}: time must increase within a test; test {test!r} goes "
                              f"from {t[k]!r} s to {t[k + 1]!r} s at its sample {k + 1}")
     order = np.argsort(pd.factorize(data["test"])[0], kind="stable")
-    return data.iloc[order].reset_index(drop=True)
+    return data.iloc[order]
