@@ -253,6 +253,8 @@ def test_fit_refuses_bad_input(clean):
         fit_damper(TanhDamper, clean, bounds={"c0": (3000.0, 4000.0)})
     with pytest.raises(ValueError, match="no parameter 'c2'"):
         fit_damper(TanhDamper, clean, fit=["c0", "c2"])
+    with pytest.raises(ValueError, match="'n' shapes its equations and cannot be fitted"):
+        fit_damper(SpencerBoucWen, clean, fit=["c0a", "n"])
     with pytest.raises(ValueError, match="bounds: .*no parameter 'gamma'"):
         fit_damper(TanhDamper, clean, bounds={"gamma": (0.0, 1.0)})
     with pytest.raises(TypeError, match="data must be a pandas.DataFrame"):

@@ -53,6 +53,9 @@ class DataclassParameters:
 
     #: Fields never fitted by default, by model class name, and why.
     FIXED = {"SpencerBoucWen": ("A", "n", "u_max"), }
+    #: Fields that shape the model's equations (Bouc-Wen's exponent ``n`` picks
+    #: how the power is computed), which a fit cannot vary.
+    STRUCTURAL = {"SpencerBoucWen": ("n",)}
     #: Fields that act only through the current (need two current levels).
     CURRENT = ("c0b", "c1b", "alpha_b", "eta", "c1", "alpha1")
     #: Fields that act only through a change of the current within a test (the
@@ -68,6 +71,7 @@ class DataclassParameters:
         self.names = tuple(f.name for f in dataclasses.fields(model.parameters))
         fixed = self.FIXED.get(type(model).__name__, ())
         self.default_fit = tuple(n for n in self.names if n not in fixed)
+        self.structural = frozenset(self.STRUCTURAL.get(type(model).__name__, ()))
         self.current_dependent = frozenset(n for n in self.names if n in self.CURRENT)
         self.transient = frozenset(n for n in self.names if n in self.TRANSIENT)
         self.max_step = self.MAX_STEP.get(type(model).__name__, 2.5e-4)
@@ -114,6 +118,7 @@ class ChoiParameters:
         self.model = model
         self.names = tuple(f"{b}_{k}" for b in self.BRANCHES for k in range(7))
         self.default_fit = self.names
+        self.structural = frozenset()
         self.current_dependent = frozenset(n for n in self.names if n.startswith("c_"))
         self.transient = frozenset()
         self.max_step = 2.5e-4              # a quarter of the branch filter's tau

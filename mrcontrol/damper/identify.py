@@ -292,6 +292,9 @@ def fit_damper(model, data, *, fit=None, bounds=None, starts=3, weights=None,
         if name not in values:
             raise ValueError(f"fit: {type(model).__name__} has no parameter {name!r}; its "
                              f"parameters are {list(values)}")
+        if name in par.structural:
+            raise ValueError(f"fit: {type(model).__name__}'s {name!r} shapes its equations "
+                             "and cannot be fitted; set it in the model and fit the others")
     if len(set(free)) != len(free) or not free:
         raise ValueError(f"fit must name distinct parameters, at least one, got {list(free)}")
     bounds = mapping({} if bounds is None else bounds, "bounds")
