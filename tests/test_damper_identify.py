@@ -276,3 +276,18 @@ def test_row_weights_follow_their_rows_in_interleaved_data(clean):
                        weights={first: 0.0})
     assert rows.parameters["value"].to_dict() == pytest.approx(
         tests.parameters["value"].to_dict(), rel=1e-9)
+
+
+def test_validation_data_is_replayed_at_its_own_sub_steps():
+    # held-out tests sampled 4 times more coarsely than the fit data: replayed with the
+    # fit data's sub-steps their Bouc-Wen steps would be 4 times the model's limit
+    true = SpencerBoucWen()
+    fine = rig(true, amplitudes=[0.01], frequencies=[2.0], currents=[0.0, 1.0], cycles=1,
+               sample_rate=4000.0)
+    coarse = rig(true, amplitudes=[0.01], frequencies=[2.0], currents=[0.5], cycles=1,
+                 sample_rate=1000.0)
+    result = fit_damper(true, fine, starts=1, fit=["c0a"], validation=coarse, max_nfev=2)
+    # the true model, at the truth: the errors are the replay's own, about 2e-5 at the
+    # model's step limit (the fit tests' too), about 3e-4 at 4 times it
+    val = result.errors[result.errors["set"] == "validation"]
+    assert val["nrmse"].max() < 1e-4

@@ -235,7 +235,8 @@ def fit_damper(model, data, *, fit=None, bounds=None, starts=3, weights=None,
         of at most 0.25 ms for Spencer's model (4 at 1 kHz: forces within
         about 1e-4 of their RMS of the rig's LSODA) and Choi's (a quarter of
         its branch filter's time constant), one for the tanh model (its state
-        is the measured displacement).
+        is the measured displacement); by default the validation data gets
+        its own, from its own sample intervals.
     jacobian : {"jax", "2-point", "3-point"}, optional
         ``"jax"`` (default): the exact Jacobian of the simulation, from
         ``jax.jacfwd``; the others are scipy's finite differences of the
@@ -328,10 +329,9 @@ def fit_damper(model, data, *, fit=None, bounds=None, starts=3, weights=None,
     scales = np.array([par.scale(n, values[n], data) for n in free])
 
     batch, mask = _batch(data, warmup)
-    dt = float(np.max(batch["step"]))
-    if substeps is None:
-        substeps = 1 if par.max_step is None else int(np.ceil(dt / par.max_step - 1e-9))
-    substeps = integer(substeps, "substeps", low=1, high=1000)
+    given = substeps is not None
+    substeps = integer(substeps if given else _substeps(par, batch), "substeps", low=1,
+                       high=1000)
     rms = np.sqrt(np.sum(np.where(mask, batch["force"] ** 2, 0.0), axis=1)
                   / np.maximum(mask.sum(axis=1), 1))
     w = 1.0 / np.maximum(rms, 1e-12)[:, None] * np.ones(mask.shape)
@@ -372,8 +372,11 @@ def fit_damper(model, data, *, fit=None, bounds=None, starts=3, weights=None,
         val_forces = val_batch = vmask = None
         if validation is not None:
             val_batch, vmask = _batch(validation, warmup)
+            # (by default the validation data's own sub-steps: its samples may be coarser)
             val_forces = np.asarray(jax.jit(replay_function(
-                par, fitted, free, np.ones(len(free)), val_batch, substeps))(
+                par, fitted, free, np.ones(len(free)), val_batch,
+                substeps if given else integer(_substeps(par, val_batch), "substeps", low=1,
+                                               high=1000)))(
                 jnp.asarray([fitted[n] for n in free])))
 
     dof = max(index.size - len(free), 1)
@@ -405,6 +408,13 @@ def fit_damper(model, data, *, fit=None, bounds=None, starts=3, weights=None,
         cost=float(best.cost), seconds=time.perf_counter() - t_start, forces=fit_forces,
         validation_forces=more_forces,
         data=data, validation=validation, success=bool(best.success), message=best.message)
+
+
+def _substeps(par, batch):
+    """Replay sub-steps per sample that keep the model's largest step (1 if it has none)."""
+    if par.max_step is None:
+        return 1
+    return int(np.ceil(float(np.max(batch["step"])) / par.max_step - 1e-9))
 
 
 def _sample_weights(weights, data, batch, mask):
